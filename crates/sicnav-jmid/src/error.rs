@@ -113,6 +113,47 @@ pub enum JmidError {
         /// Returned size.
         got: usize,
     },
+    /// A model configuration could not be parsed or is invalid.
+    #[error("model config {source_name}: {message}")]
+    Config {
+        /// The file or preset.
+        source_name: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A checkpoint tensor has another shape than the model's parameter.
+    #[error(
+        "checkpoint {path}: tensor {tensor} has shape {got:?}, the model expects {expected:?}"
+    )]
+    CheckpointShape {
+        /// The checkpoint file.
+        path: PathBuf,
+        /// The tensor name.
+        tensor: String,
+        /// The model's shape.
+        expected: Vec<usize>,
+        /// The checkpoint's shape.
+        got: Vec<usize>,
+    },
+    /// A checkpoint lacks a tensor the model needs, or holds one it does not know.
+    #[error("checkpoint {path}: tensor {tensor} {problem}")]
+    CheckpointTensor {
+        /// The checkpoint file.
+        path: PathBuf,
+        /// The tensor name.
+        tensor: String,
+        /// `is missing` or `is not a parameter of the model`.
+        problem: &'static str,
+    },
+    /// An error of the candle tensor library.
+    #[error("candle: {0}")]
+    Candle(#[from] candle_core::Error),
+    /// The loss or a sample became NaN or infinite.
+    #[error("non-finite value in {what}")]
+    NonFinite {
+        /// Where.
+        what: String,
+    },
     /// An error from the sample type of `sicnav-weights`.
     #[error(transparent)]
     Samples(#[from] WeightsError),

@@ -1,0 +1,189 @@
+//! [`DiffusionPredictor`]: a trained [`DiffusionModel`] behind
+//! [`TrajectoryPredictor`], and [`scene_from_positions`] to build its input from raw
+//! position histories (the planner's view: H humans, positions every 0.4 s).
+//!
+//! Per scene: the encoder runs once per agent, then `S` reverse chains run jointly over all
+//! agents; sample k of every agent belongs to joint draw k (for iMID the agents are
+//! independent but still paired by index). Positions `p_{t+k} = p_t + Δt Σ_{j≤k} v_j`.
+
+use std::path::Path;
+
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+use sicnav_weights::{SampleShape, Samples, Timing, WeightForm};
+
+use crate::derivative::Derivative;
+use crate::error::JmidError;
+use crate::model::diffusion::DiffusionModel;
+use crate::model::features::{AgentFeatures, FeatureBatch};
+use crate::model::schedule::Sampler;
+use crate::parse::{RawFile, RawTrack};
+use crate::predictor::TrajectoryPredictor;
+use crate::recording::Recording;
+use crate::sample::agent_input;
+use crate::scene::SceneInput;
+use crate::{DT, FUTURE_STEPS, HISTORY_STEPS};
+
+/// A diffusion model with its sampling settings and its own seeded generator.
+#[derive(Debug)]
+pub struct DiffusionPredictor {
+    /// The model.
+    pub model: DiffusionModel,
+    /// Joint samples S per scene.
+    pub samples: usize,
+    /// DDPM or DDIM.
+    pub sampler: Sampler,
+    rng: StdRng,
+}
+
+impl DiffusionPredictor {
+    /// Wraps `model`; noise comes from `StdRng::seed_from_u64(seed)`, so the same seed
+    /// and scene sequence give the same samples.
+    ///
+    /// # Errors
+    /// [`JmidError::InvalidParameter`] (no sample, bad sampler).
+    pub fn new(
+        model: DiffusionModel,
+        samples: usize,
+        sampler: Sampler,
+        seed: u64,
+    ) -> Result<Self, JmidError> {
+        if samples == 0 {
+            return Err(JmidError::InvalidParameter {
+                name: "samples",
+                value: 0.0,
+            });
+        }
+        sampler.validate(&model.schedule)?;
+        Ok(DiffusionPredictor {
+            model,
+            samples,
+            sampler,
+            rng: StdRng::seed_from_u64(seed),
+        })
+    }
+
+    /// Loads the model from a checkpoint (see [`DiffusionModel::load`]).
+    ///
+    /// # Errors
+    /// Checkpoint errors and those of [`DiffusionPredictor::new`].
+    pub fn load(
+        path: &Path,
+        samples: usize,
+        sampler: Sampler,
+        seed: u64,
+    ) -> Result<Self, JmidError> {
+        Self::new(DiffusionModel::load(path)?, samples, sampler, seed)
+    }
+}
+
+impl TrajectoryPredictor for DiffusionPredictor {
+    fn name(&self) -> String {
+        let s = match self.sampler {
+            Sampler::Ddpm => "ddpm".to_string(),
+            Sampler::Ddim { steps, eta } if eta == 0.0 => format!("ddim{steps}"),
+            Sampler::Ddim { steps, eta } => format!("ddim{steps}-eta{eta}"),
+        };
+        format!("{}-{s}", self.model.kind)
+    }
+
+    fn predict(&mut self, scene: &SceneInput) -> Result<Samples, JmidError> {
+        if scene.agents.is_empty() {
+            return Err(JmidError::NoAgents {
+                what: format!("scene {} step {}", scene.recording, scene.step),
+            });
+        }
+        let feats = scene
+            .agents
+            .iter()
+            .map(AgentFeatures::of)
+            .collect::<Result<Vec<_>, _>>()?;
+        let refs: Vec<&AgentFeatures> = feats.iter().collect();
+        let batch = FeatureBatch::new(&refs, self.model.device())?;
+        let ctx = self.model.context(&batch, None)?;
+        let v = self
+            .model
+            .sample_velocities(&ctx, self.samples, self.sampler, &mut self.rng)?;
+        let v: Vec<f32> = v.flatten_all()?.to_vec1()?;
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(JmidError::NonFinite {
+                what: "sampled velocities".into(),
+            });
+        }
+        let h = scene.n_agents();
+        let mut pos = Vec::with_capacity(self.samples * h * FUTURE_STEPS);
+        for k in 0..self.samples {
+            for (i, a) in scene.agents.iter().enumerate() {
+                let mut p = a.current_position();
+                for t in 0..FUTURE_STEPS {
+                    let o = ((k * h + i) * FUTURE_STEPS + t) * 2;
+                    p[0] += scene.dt * f64::from(v[o]);
+                    p[1] += scene.dt * f64::from(v[o + 1]);
+                    pos.push(p);
+                }
+            }
+        }
+        Ok(Samples::new(
+            SampleShape::new(self.samples, h, FUTURE_STEPS),
+            pos,
+            WeightForm::Joint,
+            None,
+            Timing::after(scene.time(), scene.dt),
+        )?)
+    }
+}
+
+/// A [`SceneInput`] from raw position histories (m, spaced Δt = 0.4 s, oldest first, the
+/// last at step `step`), one per human, with leak-free (backward-difference) states and
+/// neighbours among these humans (3 m, edge-weight ramp). Histories longer than 8 steps
+/// are cut to the last 8.
+///
+/// # Errors
+/// [`JmidError::NoAgents`] (no human), [`JmidError::HistoryTooShort`] (a history with
+/// fewer than 2 positions, naming the human), [`JmidError::InvalidParameter`]
+/// (non-finite positions).
+pub fn scene_from_positions(
+    histories: &[Vec<[f64; 2]>],
+    step: i64,
+) -> Result<SceneInput, JmidError> {
+    if histories.is_empty() {
+        return Err(JmidError::NoAgents {
+            what: "scene_from_positions got no human".into(),
+        });
+    }
+    let mut tracks = Vec::with_capacity(histories.len());
+    for (i, h) in histories.iter().enumerate() {
+        if h.len() < 2 {
+            return Err(JmidError::HistoryTooShort {
+                what: format!("human {i}"),
+                needed: 2,
+                got: h.len(),
+            });
+        }
+        if h.iter().flatten().any(|x| !x.is_finite()) {
+            return Err(JmidError::InvalidParameter {
+                name: "history position (not finite) of human",
+                value: i as f64,
+            });
+        }
+        let keep = h.len().min(HISTORY_STEPS);
+        let positions = h[h.len() - keep..].to_vec();
+        tracks.push(RawTrack {
+            ped_id: i as u64,
+            first_step: step - keep as i64 + 1,
+            positions,
+        });
+    }
+    let raw = RawFile {
+        tracks,
+        mean: [0.0, 0.0],
+        rows: 0,
+    };
+    let rec = Recording::from_raw(Path::new("history"), raw, Derivative::Backward, 1.0)?;
+    let agents = (0..rec.tracks.len())
+        .map(|i| agent_input(&rec, i, step, 2))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut scene = SceneInput::new("history".into(), step, agents)?;
+    scene.dt = DT;
+    Ok(scene)
+}
