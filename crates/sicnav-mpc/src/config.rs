@@ -4,6 +4,7 @@
 use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
+use sicnav_weights::{KdeConfig, UpdateConfig, WeightForm};
 
 /// Stage-cost weights (the diagonal of `Q`, `Q_N`, `R` of §1.6).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -51,6 +52,69 @@ pub enum HumanModel {
     /// One ORCA QP per human per stage through its KKT conditions (the bilevel SICNav model,
     /// §1.4), goals by CVG (§1.8); parameters in [`OrcaModel`].
     OrcaKkt,
+}
+
+/// Where the goals `g_i` of the lower-level humans come from (§1.8).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GoalModel {
+    /// Constant-velocity goals `g = p + goal_horizon·v`, fixed over the horizon (SICNav-CVG).
+    #[default]
+    Cvg,
+    /// Goals from weighted prediction samples, re-weighted inside the horizon by the predicted
+    /// human positions (SICNav-JMID / SICNav-iMID, eqs. 5–6).
+    Samples(SampleModel),
+}
+
+/// The sample-based goal model: how many samples to draw and keep, and the in-horizon update
+/// (§1.8, §4.1–4.3).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SampleModel {
+    /// Joint samples (JMID, one weight vector) or individual ones (iMID, one per human).
+    pub form: WeightForm,
+    /// Samples drawn from the predictor per step (reference 100).
+    pub candidates: usize,
+    /// Samples kept by the KDE top-k selection (reference 15).
+    pub keep: usize,
+    /// Past positions handed to the predictor, the current one included (reference 6).
+    pub history: usize,
+    /// KDE of the top-k selection (§4.3).
+    pub kde: KdeConfig,
+    /// The weight update (κ = 2^10, floors, stateful).
+    pub update: UpdateConfig,
+    /// The slacked "stay near the predictions" rows (§1.7).
+    pub near_predictions: bool,
+    /// Velocity noise (m/s, standard deviation per axis) of the built-in noisy
+    /// constant-velocity predictor, used when no other predictor is given.
+    pub cv_noise: f64,
+    /// Seed of the built-in predictor (reset at every episode).
+    pub seed: u64,
+}
+
+impl SampleModel {
+    /// The reference joint model (JMID): 100 samples → top 15 by the joint KDE, 6 past frames.
+    pub fn joint() -> Self {
+        SampleModel {
+            form: WeightForm::Joint,
+            candidates: 100,
+            keep: 15,
+            history: 6,
+            kde: KdeConfig::joint_reference(),
+            update: UpdateConfig::reference(),
+            near_predictions: true,
+            cv_noise: 0.2,
+            seed: 0,
+        }
+    }
+
+    /// The reference individual model (iMID): per-human KDE (bandwidth 0.05 m) and weights.
+    pub fn individual() -> Self {
+        SampleModel {
+            form: WeightForm::Individual,
+            kde: KdeConfig::individual_reference(),
+            ..Self::joint()
+        }
+    }
 }
 
 /// The MPC's model of the humans' ORCA (policy `[humans]`, `[mpc_env]` of §0.2, §1.4, §1.8).
@@ -150,6 +214,9 @@ pub struct MpcConfig {
     /// Parameters of the ORCA human model ([`HumanModel::OrcaKkt`]).
     #[serde(default)]
     pub orca: OrcaModel,
+    /// The goals of the ORCA human model.
+    #[serde(default)]
+    pub goals: GoalModel,
     /// Wall-clock budget of one planning call (s).
     pub time_budget: Duration,
     /// Interior-point iteration limit per solve.
@@ -178,6 +245,7 @@ impl MpcConfig {
             slack_linear: 10.0,
             human_model: HumanModel::ConstantVelocity,
             orca: OrcaModel::default(),
+            goals: GoalModel::Cvg,
             time_budget: Duration::from_millis(50),
             max_iterations: 100,
             acceptance_violation: 5e-2,
@@ -190,6 +258,25 @@ impl MpcConfig {
         MpcConfig {
             human_model: HumanModel::OrcaKkt,
             ..Self::reference()
+        }
+    }
+
+    /// SICNav-JMID: the bilevel model with goals from joint prediction samples (§1.8), the
+    /// relaxation scaling σξ forced to 1 and no cost-decrease requirement, as in the
+    /// reference's MID path (§1.4, §1.9).
+    pub fn sicnav_jmid() -> Self {
+        let mut c = Self::sicnav_cvg();
+        c.orca.ksi_scaling = 1.0;
+        c.orca.require_cost_decrease = false;
+        c.goals = GoalModel::Samples(SampleModel::joint());
+        c
+    }
+
+    /// SICNav-iMID: as [`MpcConfig::sicnav_jmid`] with individual samples and weights.
+    pub fn sicnav_imid() -> Self {
+        MpcConfig {
+            goals: GoalModel::Samples(SampleModel::individual()),
+            ..Self::sicnav_jmid()
         }
     }
 
@@ -260,6 +347,22 @@ impl MpcConfig {
         }
         if m.penalty_factor.is_nan() || m.penalty_factor <= 1.0 || m.penalty_max_outer == 0 {
             return bad("orca penalty_factor must exceed 1 and penalty_max_outer be positive");
+        }
+        if let GoalModel::Samples(sm) = &self.goals {
+            if sm.candidates == 0 || sm.keep == 0 || sm.history == 0 {
+                return bad("sample model candidates, keep and history must be positive");
+            }
+            if sm.update.validate().is_err() || sm.kde.validate().is_err() {
+                return bad("sample model update or KDE parameters out of range");
+            }
+            if sm.update.renormalise_goals {
+                return bad(
+                    "renormalised goals are not transcribed (the reference does not use them)",
+                );
+            }
+            if !(sm.cv_noise.is_finite() && sm.cv_noise >= 0.0) {
+                return bad("sample model cv_noise must be finite and nonnegative");
+            }
         }
         Ok(())
     }

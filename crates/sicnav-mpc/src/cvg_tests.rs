@@ -45,6 +45,7 @@ fn data(n: usize, rng: &mut Rng) -> MpcData {
             ([-0.875, -3.0], [-0.875, 3.0]),
             ([0.875, -3.0], [0.875, 3.0]),
         ],
+        samples: None,
     }
 }
 

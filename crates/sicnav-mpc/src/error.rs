@@ -10,6 +10,9 @@ pub enum MpcError {
     /// The observation has a non-finite value or an impossible geometry.
     #[error("invalid observation: {0}")]
     Observation(String),
+    /// The predictor failed or returned samples that do not fit the observation.
+    #[error("prediction: {0}")]
+    Prediction(String),
     /// The NLP solver rejected the problem.
     #[error("solver: {0}")]
     Solver(String),

@@ -4,8 +4,10 @@
 //!
 //! # Local inputs (see [`GroupShape`])
 //! `[p_A (2), v_A (2) | p_B, v_B of each other human (4 each) | x, y, sinθ, cosθ, v_prev of
-//! the robot (5) | v (2), ξ, ξ2 | λ (n_λ) | p_A' (2)]`, everything at stage `k` except the
-//! lower-level solution `(v, ξ, ξ2, λ)` and the next position `p_A'`.
+//! the robot (5) | v (2), ξ, ξ2 | λ (n_λ) | p_A' (2) | g_A (2)]`, everything at stage `k`
+//! except the lower-level solution `(v, ξ, ξ2, λ)` and the next position `p_A'`. The goal
+//! `g_A` of the preferred velocity `v_pref = sat((g_A − p_A)/Δt)` is a constant for CVG and a
+//! variable of the weight update for the sample-based models (§1.8).
 //!
 //! # Rows
 //! 0–1. dynamics `p_A' − p_A − Δt v = 0`;
@@ -76,9 +78,13 @@ impl GroupShape {
     pub(crate) fn p_next(&self) -> usize {
         self.lambda(self.lambdas())
     }
+    /// Local index of the goal `g_A`.
+    pub(crate) fn goal(&self) -> usize {
+        self.p_next() + 2
+    }
     /// Number of local inputs.
     pub(crate) fn len(&self) -> usize {
-        self.p_next() + 2
+        self.goal() + 2
     }
     /// Rows of the group.
     pub(crate) fn rows(&self) -> usize {
@@ -117,12 +123,11 @@ pub(crate) struct KktParams {
     pub(crate) acc2: f64,
 }
 
-/// The rows of one group with their line kinds and the human's goal.
+/// The rows of one group with their line kinds (the goal is a local input).
 #[derive(Debug, Clone)]
 pub(crate) struct KktGroup {
     pub(crate) shape: GroupShape,
     pub(crate) kinds: Vec<LineKind>,
-    pub(crate) goal: [f64; 2],
 }
 
 /// Dense scratch of one group evaluation.
@@ -136,7 +141,7 @@ pub(crate) struct GroupScratch {
 
 impl KktGroup {
     /// The group of a human among `humans` humans with walls `walls`.
-    pub(crate) fn new(humans: usize, walls: &[([f64; 2], [f64; 2])], goal: [f64; 2]) -> Self {
+    pub(crate) fn new(humans: usize, walls: &[([f64; 2], [f64; 2])]) -> Self {
         let shape = GroupShape {
             humans,
             walls: walls.len(),
@@ -144,7 +149,13 @@ impl KktGroup {
         let mut kinds = vec![LineKind::Human; humans.saturating_sub(1)];
         kinds.push(LineKind::Robot);
         kinds.extend(walls.iter().map(|&(a, b)| LineKind::Wall(a, b)));
-        KktGroup { shape, kinds, goal }
+        KktGroup { shape, kinds }
+    }
+
+    /// The goal `g_A` in the local inputs `z`.
+    pub(crate) fn goal(&self, z: &[f64]) -> [f64; 2] {
+        let g = self.shape.goal();
+        [z[g], z[g + 1]]
     }
 
     fn thetas(&self, z: &[f64]) -> Vec<(Vec<usize>, Vec<f64>)> {
@@ -164,6 +175,7 @@ impl KktGroup {
         let mut out = vec![vec![s.p_next(), PA, v], vec![s.p_next() + 1, PA + 1, v + 1]];
         let mut stat: Vec<usize> = (0..v + 2).collect();
         stat.extend((0..nl + 2).map(|j| s.lambda(j)));
+        stat.extend([s.goal(), s.goal() + 1]);
         out.push(stat.clone());
         out.push(stat);
         let mut xi = vec![s.xi()];
@@ -193,8 +205,9 @@ impl KktGroup {
         let mut add = |a: usize, b: usize| {
             set.insert((a.max(b), a.min(b)));
         };
-        for a in PA..PA + 2 {
-            for b in PA..PA + 2 {
+        let g = s.goal();
+        for a in [PA, PA + 1, g, g + 1] {
+            for b in [PA, PA + 1, g, g + 1] {
                 add(a, b);
             }
         }
@@ -226,7 +239,7 @@ impl KktGroup {
         let (v, nl) = (s.v(), s.lines());
         let vel = [z[v], z[v + 1]];
         let va = [z[VA], z[VA + 1]];
-        let (vp, _, _) = pref_velocity_jet([z[PA], z[PA + 1]], self.goal, p.dt, p.v_max);
+        let (vp, _, _) = pref_velocity_jet([z[PA], z[PA + 1]], self.goal(z), p.dt, p.v_max);
         let (lvm, lacc) = (z[s.lambda(nl)], z[s.lambda(nl + 1)]);
         let mut stat = [0.0; 2];
         for c in 0..2 {
@@ -280,7 +293,7 @@ impl KktGroup {
         let mut at = |r: usize, c: usize, val: f64| jac[r * len + c] += val;
         let vel = [z[v], z[v + 1]];
         let va = [z[VA], z[VA + 1]];
-        let (_, dvp, _) = pref_velocity_jet([z[PA], z[PA + 1]], self.goal, p.dt, p.v_max);
+        let (_, dvp, _) = pref_velocity_jet([z[PA], z[PA + 1]], self.goal(z), p.dt, p.v_max);
         let (lvm, lacc) = (z[s.lambda(nl)], z[s.lambda(nl + 1)]);
         for c in 0..2 {
             at(c, s.p_next() + c, 1.0);
@@ -289,8 +302,10 @@ impl KktGroup {
             let r = 2 + c;
             at(r, v + c, 2.0 + 2.0 * lvm + 2.0 * lacc);
             at(r, VA + c, -2.0 * lacc);
+            // v_pref depends on g − p only: ∂v_pref/∂g = −∂v_pref/∂p.
             for (d, dv) in dvp[c].iter().enumerate() {
                 at(r, PA + d, -2.0 * dv);
+                at(r, s.goal() + d, 2.0 * dv);
             }
             at(r, s.lambda(nl), 2.0 * vel[c]);
             at(r, s.lambda(nl + 1), 2.0 * (vel[c] - va[c]));
@@ -345,13 +360,21 @@ impl KktGroup {
             }
         };
         let vel = [z[v], z[v + 1]];
-        let (_, _, hvp) = pref_velocity_jet([z[PA], z[PA + 1]], self.goal, p.dt, p.v_max);
+        let (_, _, hvp) = pref_velocity_jet([z[PA], z[PA + 1]], self.goal(z), p.dt, p.v_max);
         let ms = [mu[2], mu[3]];
+        let g = s.goal();
         for c in 0..2 {
             let m = ms[c];
-            sym(PA, PA, -2.0 * m * hvp[c][0][0]);
-            sym(PA + 1, PA, -2.0 * m * hvp[c][1][0]);
-            sym(PA + 1, PA + 1, -2.0 * m * hvp[c][1][1]);
+            // v_pref(g − p): the (p, p) and (g, g) blocks are the p-Hessian, (g, p) its negative.
+            for (a, b) in [(0, 0), (1, 0), (1, 1)] {
+                let hv = -2.0 * m * hvp[c][a][b];
+                sym(PA + a, PA + b, hv);
+                sym(g + a, g + b, hv);
+                sym(g + a, PA + b, -hv);
+                if a != b {
+                    sym(g + b, PA + a, -hv);
+                }
+            }
             sym(s.lambda(nl), v + c, 2.0 * m);
             sym(s.lambda(nl + 1), v + c, 2.0 * m);
             sym(s.lambda(nl + 1), VA + c, -2.0 * m);

@@ -25,25 +25,32 @@ mod lower_level;
 mod planner;
 mod problem;
 mod rows;
+mod sample_rows;
+#[cfg(test)]
+mod sample_tests;
 mod static_line;
 mod verify;
 mod warm_start;
 
-pub use config::{HumanModel, MpcConfig, OrcaModel, Weights};
+pub use config::{GoalModel, HumanModel, MpcConfig, OrcaModel, SampleModel, Weights};
 pub use error::MpcError;
 pub use planner::{Decision, MpcPlanner, StepReport};
-pub use problem::{Layout, MpcData, MpcProblem};
+pub use problem::{Layout, MpcData, MpcProblem, SampleGoals};
 pub use verify::{verify_lower_level, LowerLevelCheck};
 
 /// Planner names provided by this crate.
-pub const PLANNER_NAMES: &[&str] = &["mpc-cvmm", "sicnav-cvg"];
+pub const PLANNER_NAMES: &[&str] = &["mpc-cvmm", "sicnav-cvg", "sicnav-jmid", "sicnav-imid"];
 
-/// A planner of this crate by name (`"mpc-cvmm"`, `"sicnav-cvg"`), with the reference
-/// configuration.
+/// A planner of this crate by name (`"mpc-cvmm"`, `"sicnav-cvg"`, `"sicnav-jmid"`,
+/// `"sicnav-imid"`), with the reference configuration. The sample-based planners use the
+/// built-in noisy constant-velocity predictor; plug a learned one with
+/// [`MpcPlanner::with_predictor`].
 pub fn planner(name: &str) -> Option<Box<dyn sicnav_sim::Planner>> {
     match name.trim().to_ascii_lowercase().as_str() {
         "mpc-cvmm" => Some(Box::new(MpcPlanner::mpc_cvmm())),
         "sicnav-cvg" => Some(Box::new(MpcPlanner::sicnav_cvg())),
+        "sicnav-jmid" => Some(Box::new(MpcPlanner::sicnav_jmid())),
+        "sicnav-imid" => Some(Box::new(MpcPlanner::sicnav_imid())),
         _ => None,
     }
 }

@@ -35,7 +35,7 @@ pub(crate) fn solve_lower_level(
     let nl = s.lines();
     let sigma = p.sigma;
     let va = [z[VA], z[VA + 1]];
-    let vp = pref_velocity(Vector2::new(z[PA], z[PA + 1]), group.goal, p.dt, p.v_max);
+    let vp = pref_velocity(Vector2::new(z[PA], z[PA + 1]), group.goal(z), p.dt, p.v_max);
     let lines: Vec<([f64; 2], f64)> = (0..nl)
         .map(|j| {
             let th: Vec<f64> = s.theta(j).iter().map(|&i| z[i]).collect();

@@ -31,9 +31,16 @@ use sicnav_ipm::{LinearSolver, MpccStrategy, Settings, Solver, Status, WarmStart
 use sicnav_sim::planners::OrcaRobot;
 use sicnav_sim::{Action, HumanObservation, Observation, Planner, RobotObservation, Vec2};
 
-use crate::config::{HumanModel, MpcConfig};
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+use sicnav_weights::{
+    top_k_individual, top_k_joint, ConstantVelocity, History, NoisyConstantVelocity, Predictor,
+    WeightForm,
+};
+
+use crate::config::{GoalModel, HumanModel, MpcConfig, SampleModel};
 use crate::error::MpcError;
-use crate::problem::{Layout, MpcData, MpcProblem, NX};
+use crate::problem::{Layout, MpcData, MpcProblem, SampleGoals, NX};
 use crate::verify::{verify_lower_level, LowerLevelCheck};
 use crate::warm_start::roll_out_humans;
 
@@ -102,6 +109,13 @@ pub struct MpcPlanner {
     orca_action: Option<Action>,
     limits: UnicycleLimits,
     report: StepReport,
+    /// The predictor of the sample-based goal model ([`GoalModel::Samples`]).
+    predictor: Option<Box<dyn Predictor + Send>>,
+    /// Whether `predictor` was supplied by the user (else the built-in noisy constant
+    /// velocity, re-seeded at every episode).
+    custom_predictor: bool,
+    /// Past human positions (oldest first), at most `SampleModel::history` per human.
+    past: Vec<Vec<[f64; 2]>>,
 }
 
 impl std::fmt::Debug for MpcPlanner {
@@ -136,14 +150,52 @@ impl MpcPlanner {
         };
         MpcPlanner {
             name: name.to_string(),
-            config,
             solver: None,
             previous: None,
             orca: OrcaRobot::default(),
             orca_action: None,
             limits,
             report: StepReport::default(),
+            predictor: Self::default_predictor(&config),
+            custom_predictor: false,
+            past: Vec::new(),
+            config,
         }
+    }
+
+    /// The built-in predictor of the sample model: constant velocity with Gaussian velocity
+    /// noise, `max(N, 8)` steps of Δt, seeded by [`SampleModel::seed`].
+    fn default_predictor(config: &MpcConfig) -> Option<Box<dyn Predictor + Send>> {
+        match config.goals {
+            GoalModel::Samples(sm) => Some(Box::new(NoisyConstantVelocity::new(
+                ConstantVelocity::new(config.horizon.max(8)),
+                sm.candidates,
+                sm.cv_noise,
+                StdRng::seed_from_u64(sm.seed),
+            ))),
+            GoalModel::Cvg => None,
+        }
+    }
+
+    /// A planner whose sample-based goal model ([`GoalModel::Samples`]) takes its samples from
+    /// `predictor` (e.g. a JMID model). The predictor must return samples of every observed
+    /// human, in observation order, spaced Δt, with at least `N` steps.
+    ///
+    /// # Errors
+    /// [`MpcError::Config`] for an invalid configuration or one without sample goals.
+    pub fn with_predictor(
+        name: &str,
+        config: MpcConfig,
+        predictor: Box<dyn Predictor + Send>,
+    ) -> Result<Self, MpcError> {
+        config.validate()?;
+        if !matches!(config.goals, GoalModel::Samples(_)) {
+            return Err(MpcError::Config("a predictor needs GoalModel::Samples"));
+        }
+        let mut p = Self::build(name, config);
+        p.predictor = Some(predictor);
+        p.custom_predictor = true;
+        Ok(p)
     }
 
     /// The MPC-CVMM baseline with the reference configuration.
@@ -155,6 +207,16 @@ impl MpcPlanner {
     /// SICNav-CVG: the bilevel ORCA-KKT human model with CVG goals.
     pub fn sicnav_cvg() -> Self {
         Self::build("sicnav-cvg", MpcConfig::sicnav_cvg())
+    }
+
+    /// SICNav-JMID with the built-in noisy constant-velocity predictor (joint samples).
+    pub fn sicnav_jmid() -> Self {
+        Self::build("sicnav-jmid", MpcConfig::sicnav_jmid())
+    }
+
+    /// SICNav-iMID with the built-in noisy constant-velocity predictor (individual samples).
+    pub fn sicnav_imid() -> Self {
+        Self::build("sicnav-imid", MpcConfig::sicnav_imid())
     }
 
     /// The configuration.
@@ -177,7 +239,83 @@ impl MpcPlanner {
         [r.position.x, r.position.y, s, c, v, w, 0.0, 0.0]
     }
 
-    fn data(&self, obs: &Observation) -> MpcData {
+    /// Appends the observed human positions to the history (restarted when the number of
+    /// humans changes).
+    fn record(&mut self, obs: &Observation) {
+        let GoalModel::Samples(sm) = self.config.goals else {
+            return;
+        };
+        if self.past.len() != obs.humans.len() {
+            self.past = vec![Vec::new(); obs.humans.len()];
+        }
+        for (past, h) in self.past.iter_mut().zip(&obs.humans) {
+            past.push([h.position.x, h.position.y]);
+            if past.len() > sm.history {
+                past.remove(0);
+            }
+        }
+    }
+
+    /// Samples for this step: the predictor's output on the history, reduced to the top-k by
+    /// the KDE (§4.3).
+    fn predict(&mut self, obs: &Observation, sm: &SampleModel) -> Result<SampleGoals, MpcError> {
+        let err = |e: sicnav_weights::WeightsError| MpcError::Prediction(e.to_string());
+        let history = History::new(self.past.clone(), self.config.dt, obs.time)
+            .and_then(|h| {
+                h.with_velocities(
+                    obs.humans
+                        .iter()
+                        .map(|h| [h.velocity.x, h.velocity.y])
+                        .collect(),
+                )
+            })
+            .map_err(err)?;
+        let predictor = self
+            .predictor
+            .as_mut()
+            .ok_or_else(|| MpcError::Prediction("no predictor".into()))?;
+        let raw = predictor.predict(&history).map_err(err)?;
+        if raw.n_humans() != obs.humans.len() {
+            return Err(MpcError::Prediction(format!(
+                "{} humans predicted, {} observed",
+                raw.n_humans(),
+                obs.humans.len()
+            )));
+        }
+        if raw.n_steps() < self.config.horizon || (raw.dt() - self.config.dt).abs() > 1e-9 {
+            return Err(MpcError::Prediction(format!(
+                "samples of {} steps of {} s; the MPC needs at least {} steps of {} s",
+                raw.n_steps(),
+                raw.dt(),
+                self.config.horizon,
+                self.config.dt
+            )));
+        }
+        let top = match sm.form {
+            WeightForm::Joint => top_k_joint(&raw, sm.keep, &sm.kde),
+            WeightForm::Individual => top_k_individual(&raw, sm.keep, &sm.kde),
+        }
+        .map_err(err)?;
+        Ok(SampleGoals {
+            samples: top.samples,
+            update: sm.update,
+            near_predictions: sm.near_predictions,
+        })
+    }
+
+    fn data(&mut self, obs: &Observation) -> Result<MpcData, MpcError> {
+        let mut data = self.cvg_data(obs);
+        if let GoalModel::Samples(sm) = self.config.goals {
+            if self.config.human_model == HumanModel::OrcaKkt && !obs.humans.is_empty() {
+                let sg = self.predict(obs, &sm)?;
+                data.human_goals = sg.initial_goals();
+                data.samples = Some(sg);
+            }
+        }
+        Ok(data)
+    }
+
+    fn cvg_data(&self, obs: &Observation) -> MpcData {
         let n = self.config.horizon;
         let dt = self.config.dt;
         let humans = (0..n)
@@ -224,6 +362,7 @@ impl MpcPlanner {
                 .iter()
                 .map(|w| ([w.a.x, w.a.y], [w.b.x, w.b.y]))
                 .collect(),
+            samples: None,
         }
     }
 
@@ -365,14 +504,8 @@ impl MpcPlanner {
     }
 
     fn solve(&mut self, obs: &Observation, t0: Instant) -> Result<Option<Vec<f64>>, MpcError> {
-        let data = self.data(obs);
-        let layout = Layout {
-            horizon: self.config.horizon,
-            humans: data.separation.len(),
-            walls: data.walls.len(),
-            lower_level: self.config.human_model == HumanModel::OrcaKkt
-                && !data.separation.is_empty(),
-        };
+        let data = self.data(obs)?;
+        let layout = Layout::of(&self.config, &data);
         let remaining = self.config.time_budget.as_secs_f64() - t0.elapsed().as_secs_f64();
         let settings = self.settings(remaining);
         let needs_new = self
@@ -481,6 +614,10 @@ impl Planner for MpcPlanner {
 
     fn reset(&mut self, _first: &Observation) {
         self.previous = None;
+        self.past.clear();
+        if !self.custom_predictor {
+            self.predictor = Self::default_predictor(&self.config);
+        }
         self.orca = OrcaRobot::default();
         self.report = StepReport::default();
     }
@@ -494,6 +631,7 @@ impl Planner for MpcPlanner {
             self.previous = None;
             return Action { v: 0.0, omega: 0.0 };
         }
+        self.record(obs);
         let result = self.solve(obs, t0);
         let action = match result {
             Ok(Some(z)) => {

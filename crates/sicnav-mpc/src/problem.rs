@@ -19,6 +19,15 @@
 //! complementarity pairs `λ_j ⊥ g_j`, `λ_ξ ⊥ ξ`, `λ_ξ2 ⊥ ξ2`
 //! ([`Nlp::complementarity_pairs`]).
 //!
+//! # Sample-based goals (SICNav-JMID / iMID, §1.8, §4.2)
+//! With prediction samples ([`MpcData::samples`]) the goals of stages `k ≥ 1` are variables:
+//! after the stage blocks come, per update `m = 1..N−1`, the log-weights `logw_m` of every
+//! sample set (one set of `S` for joint samples, `H` sets for individual ones) and the goals
+//! `g_{i,m}` (2 per human) ([`crate::sample_rows::UpdateBlock`]), then the slacks of the "stay
+//! near the predictions" rows of every stage and human ([`crate::sample_rows::NearBlock`]).
+//! Their rows follow the lower-level rows: the updates (`S` weight rows and 2 goal rows per
+//! human of each set, equalities), then the near rows (inequalities).
+//!
 //! # Cost (§1.6)
 //! `Σ_{k<N} w_s·(½ r_kᵀ Q r_k + ½ r_ω ω_k²) + ½ r_Nᵀ Q_N r_N + Σ w·(½ Z s² + z s)`, with
 //! `w_s = Δt` for stage terms when [`MpcConfig::scale_stage_costs_by_dt`] is set (slacks of
@@ -32,10 +41,13 @@ use std::cell::RefCell;
 
 use sicnav_ipm::{ComplementarityPair, ComplementaritySide, Nlp, NlpCallbacks};
 
+use sicnav_weights::{Samples, UpdateConfig, WeightForm};
+
 use crate::config::{HumanModel, MpcConfig};
 use crate::human_lines::LineParams;
 use crate::kkt::{GroupScratch, GroupShape, KktGroup, KktParams, PA, VA};
 use crate::rows::{Row, MAX_LOCAL};
+use crate::sample_rows::{NearBlock, SampleBlock, UpdateBlock};
 
 /// Where a local input of a row comes from.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -68,6 +80,12 @@ pub struct Layout {
     pub walls: usize,
     /// Whether the humans are modelled by their lower-level ORCA KKT conditions.
     pub lower_level: bool,
+    /// Prediction samples `S` of the sample-based goal model (0: fixed CVG goals).
+    pub samples: usize,
+    /// Individual (iMID) sample sets, one per human, instead of one joint set.
+    pub individual: bool,
+    /// Whether the "stay near the predictions" rows are present.
+    pub near: bool,
 }
 
 /// Components of the robot state.
@@ -82,6 +100,62 @@ const IVD: usize = 6;
 const IWD: usize = 7;
 
 impl Layout {
+    /// The layout of the transcription of `data` under `config`.
+    pub fn of(config: &MpcConfig, data: &MpcData) -> Self {
+        let humans = data.separation.len();
+        let lower_level = config.human_model == HumanModel::OrcaKkt && humans > 0;
+        let samples = data.samples.as_ref().filter(|_| lower_level);
+        Layout {
+            horizon: config.horizon,
+            humans,
+            walls: data.walls.len(),
+            lower_level,
+            samples: samples.map_or(0, |s| s.samples.n_samples()),
+            individual: samples.is_some_and(|s| s.samples.form() == WeightForm::Individual),
+            near: samples.is_some_and(|s| s.near_predictions),
+        }
+    }
+    /// Sample sets: 0 without samples, 1 joint, `H` individual.
+    pub fn weight_sets(&self) -> usize {
+        match (self.samples, self.individual) {
+            (0, _) => 0,
+            (_, false) => 1,
+            (_, true) => self.humans,
+        }
+    }
+    /// Variables of one weight-and-goal update (`sets·S + 2H`, 0 without samples).
+    pub fn update_vars(&self) -> usize {
+        if self.samples == 0 {
+            0
+        } else {
+            self.weight_sets() * self.samples + 2 * self.humans
+        }
+    }
+    fn stage_vars(&self) -> usize {
+        self.horizon * self.block()
+    }
+    /// Index of `logw_{m,q}` of sample set `set` (`m = 1..N−1`; `q = 0..S` follows).
+    pub fn log_weights(&self, m: usize, set: usize) -> usize {
+        self.stage_vars() + (m - 1) * self.update_vars() + set * self.samples
+    }
+    /// Index of the goal `g_{i,m}` (`m = 1..N−1`; 2 components).
+    pub fn goal(&self, m: usize, i: usize) -> usize {
+        self.stage_vars() + (m - 1) * self.update_vars() + self.weight_sets() * self.samples + 2 * i
+    }
+    /// Index of the slack of the "stay near the predictions" row of human `i` at stage `k`.
+    pub fn near_slack(&self, k: usize, i: usize) -> usize {
+        self.stage_vars()
+            + self.horizon.saturating_sub(1) * self.update_vars()
+            + k * self.humans
+            + i
+    }
+    fn near_rows(&self) -> usize {
+        if self.near {
+            self.horizon * self.humans
+        } else {
+            0
+        }
+    }
     pub(crate) fn shape(&self) -> GroupShape {
         GroupShape {
             humans: self.humans,
@@ -121,11 +195,13 @@ impl Layout {
     }
     /// Number of variables.
     pub fn num_vars(&self) -> usize {
-        self.horizon * self.block()
+        self.stage_vars() + self.horizon.saturating_sub(1) * self.update_vars() + self.near_rows()
     }
     /// Number of rows.
     pub fn num_rows(&self) -> usize {
         self.horizon * (self.rows_per_stage() + self.humans * self.kkt_rows())
+            + self.horizon.saturating_sub(1) * self.update_vars()
+            + self.near_rows()
     }
     /// Index of the first variable of human `i` at stage `k`: `p_{i,k+1}`, then `v_i`, `ξ`,
     /// `ξ2`, `λ`.
@@ -172,6 +248,42 @@ pub struct MpcData {
     pub separation: Vec<f64>,
     /// Wall segments `(a, b)` (m).
     pub walls: Vec<([f64; 2], [f64; 2])>,
+    /// Prediction samples for the sample-based goals (SICNav-JMID / iMID); `None`: the fixed
+    /// goals `human_goals`. With samples, `human_goals` are the stage-0 goals (the unweighted
+    /// mean of the first predicted positions, §1.8).
+    pub samples: Option<SampleGoals>,
+}
+
+/// Prediction samples of the humans with their initial log-weights, and how the MPC updates
+/// them (§1.8, §4.2).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SampleGoals {
+    /// `S` samples of the `H` observed humans (same order), step `j` at `t + (j+1)Δt`; at
+    /// least `N` steps. Joint (JMID) or individual (iMID) weights.
+    pub samples: Samples,
+    /// The weight update's constants (κ, floors, stateful).
+    pub update: UpdateConfig,
+    /// Add the slacked "stay near the predictions" rows (§1.7).
+    pub near_predictions: bool,
+}
+
+impl SampleGoals {
+    /// The unweighted mean of every human's first predicted position (the stage-0 goals, §1.8).
+    pub fn initial_goals(&self) -> Vec<[f64; 2]> {
+        let s = &self.samples;
+        let n = s.n_samples() as f64;
+        (0..s.n_humans())
+            .map(|i| {
+                let mut g = [0.0; 2];
+                for q in 0..s.n_samples() {
+                    let p = s.position(q, i, 0);
+                    g[0] += p[0] / n;
+                    g[1] += p[1] / n;
+                }
+                g
+            })
+            .collect()
+    }
 }
 
 /// The MPC NLP.
@@ -203,18 +315,19 @@ pub struct MpcProblem {
     group_jac: Vec<Vec<(usize, usize, usize)>>,
     /// Per group: Hessian slots `(local i, local j, slot)`.
     group_hess: Vec<Vec<(usize, usize, usize)>>,
+    /// Sample-model blocks with their local inputs and first row.
+    blocks: Vec<(SampleBlock, Vec<Slot>, usize)>,
+    /// Per block: Jacobian slots `(local row, local input, slot)`.
+    block_jac: Vec<Vec<(usize, usize, usize)>>,
+    /// Per block: Hessian slots `(local i, local j, slot)`.
+    block_hess: Vec<Vec<(usize, usize, usize)>>,
     scratch: RefCell<GroupScratch>,
 }
 
 impl MpcProblem {
     /// Builds the transcription for `data` (the number of humans and walls fixes the layout).
     pub fn new(config: &MpcConfig, data: MpcData) -> Self {
-        let layout = Layout {
-            horizon: config.horizon,
-            humans: data.separation.len(),
-            walls: data.walls.len(),
-            lower_level: config.human_model == HumanModel::OrcaKkt && !data.separation.is_empty(),
-        };
+        let layout = Layout::of(config, &data);
         let m = &config.orca;
         let kkt = KktParams {
             line: LineParams::new(m, config.dt),
@@ -242,6 +355,9 @@ impl MpcProblem {
             kkt,
             group_jac: Vec::new(),
             group_hess: Vec::new(),
+            blocks: Vec::new(),
+            block_jac: Vec::new(),
+            block_hess: Vec::new(),
             scratch: RefCell::new(GroupScratch::default()),
         };
         p.build_rows();
@@ -260,20 +376,16 @@ impl MpcProblem {
         &self.data
     }
 
-    /// Replaces the data with data of the same layout (same numbers of humans and walls).
+    /// Replaces the data with data of the same layout (same numbers of humans, walls and
+    /// samples).
     ///
     /// # Panics
     /// If the layout differs.
     pub fn set_data(&mut self, data: MpcData) {
         assert_eq!(
-            data.separation.len(),
-            self.layout.humans,
-            "number of humans changed"
-        );
-        assert_eq!(
-            data.walls.len(),
-            self.layout.walls,
-            "number of walls changed"
+            Layout::of(&self.config, &data),
+            self.layout,
+            "layout changed (numbers of humans, walls or samples)"
         );
         self.data = data;
         self.build_rows();
@@ -292,6 +404,11 @@ impl MpcProblem {
     /// The lower-level groups with their local inputs.
     pub(crate) fn groups(&self) -> &[(KktGroup, Vec<Slot>)] {
         &self.groups
+    }
+
+    /// The sample-model blocks with their local inputs and first row.
+    pub(crate) fn sample_blocks(&self) -> &[(SampleBlock, Vec<Slot>, usize)] {
+        &self.blocks
     }
 
     /// The current starting point.
@@ -398,8 +515,15 @@ impl MpcProblem {
         let mut groups = Vec::with_capacity(l.horizon * l.humans);
         for k in 0..l.horizon {
             for i in 0..l.humans {
-                let group = KktGroup::new(l.humans, &self.data.walls, self.data.human_goals[i]);
+                let group = KktGroup::new(l.humans, &self.data.walls);
                 let mut inputs = vec![Slot::Value(0.0); shape.len()];
+                for c in 0..2 {
+                    inputs[shape.goal() + c] = if k > 0 && l.samples > 0 {
+                        Slot::Var(l.goal(k, i) + c)
+                    } else {
+                        Slot::Value(self.data.human_goals[i][c])
+                    };
+                }
                 for c in 0..4 {
                     inputs[PA + c] = human_state(k, i, c);
                 }
@@ -422,6 +546,108 @@ impl MpcProblem {
             }
         }
         self.groups = groups;
+        self.build_sample_blocks();
+    }
+
+    /// The humans of sample set `set`.
+    fn set_humans(&self, set: usize) -> Vec<usize> {
+        if self.layout.individual {
+            vec![set]
+        } else {
+            (0..self.layout.humans).collect()
+        }
+    }
+
+    /// The weight-and-goal updates and the near rows (§1.8, §1.7), rows after the groups.
+    fn build_sample_blocks(&mut self) {
+        let l = self.layout;
+        self.blocks.clear();
+        let Some(sg) = self.data.samples.as_ref().filter(|_| l.samples > 0) else {
+            return;
+        };
+        let mut row = self.rows.len() + self.groups.len() * l.kkt_rows();
+        let mut blocks = Vec::new();
+        for m in 1..l.horizon {
+            for set in 0..l.weight_sets() {
+                let humans = self.set_humans(set);
+                let b = UpdateBlock::new(&sg.samples, &humans, m - 1, sg.update);
+                let mut inputs = vec![Slot::Value(0.0); b.len()];
+                let prior = &sg.samples.log_weights_raw()[set * l.samples..(set + 1) * l.samples];
+                for q in 0..l.samples {
+                    inputs[b.prev(q)] = if m == 1 {
+                        Slot::Value(prior[q])
+                    } else {
+                        Slot::Var(l.log_weights(m - 1, set) + q)
+                    };
+                    inputs[b.new_weight(q)] = Slot::Var(l.log_weights(m, set) + q);
+                }
+                for (j, &h) in humans.iter().enumerate() {
+                    for c in 0..2 {
+                        inputs[b.position(j, c)] = Slot::Var(l.human(m - 1, h) + c);
+                        inputs[b.goal(j, c)] = Slot::Var(l.goal(m, h) + c);
+                    }
+                }
+                let rows = b.rows();
+                blocks.push((SampleBlock::Update(b), inputs, row));
+                row += rows;
+            }
+        }
+        if l.near {
+            for k in 0..l.horizon {
+                for i in 0..l.humans {
+                    let b = NearBlock::new(&sg.samples, i, k);
+                    let h = l.human(k, i);
+                    let inputs = vec![
+                        Slot::Var(h),
+                        Slot::Var(h + 1),
+                        Slot::Var(l.near_slack(k, i)),
+                    ];
+                    blocks.push((SampleBlock::Near(b), inputs, row));
+                    row += 1;
+                }
+            }
+        }
+        self.blocks = blocks;
+    }
+
+    /// Fills `logw_m` and `g_m` of update `m` from the humans' positions already in `z`
+    /// (the warm start; the rows of the update then hold exactly).
+    pub(crate) fn fill_update(&self, m: usize, z: &mut [f64]) {
+        for (block, inputs, _) in &self.blocks {
+            let SampleBlock::Update(b) = block else {
+                continue;
+            };
+            if b.slice + 1 != m {
+                continue;
+            }
+            let zl = self.group_local(inputs, z);
+            let (logw, goals) = b.apply(&zl);
+            for (s, w) in logw.into_iter().enumerate() {
+                if let Slot::Var(j) = inputs[b.new_weight(s)] {
+                    z[j] = w;
+                }
+            }
+            for (j, g) in goals.into_iter().enumerate() {
+                for (c, gc) in g.into_iter().enumerate() {
+                    if let Slot::Var(v) = inputs[b.goal(j, c)] {
+                        z[v] = gc;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Sets the near rows' slacks to their violations (plus a margin), as for the other rows.
+    pub(crate) fn fill_near_slacks(&self, z: &mut [f64]) {
+        for (block, inputs, _) in &self.blocks {
+            if let SampleBlock::Near(b) = block {
+                if let Slot::Var(s) = inputs[2] {
+                    z[s] = 0.0;
+                    let zl = self.group_local(inputs, z);
+                    z[s] = b.eval(&zl).0.max(0.0) + 1e-3;
+                }
+            }
+        }
     }
 
     pub(crate) fn group_local(&self, inputs: &[Slot], z: &[f64]) -> Vec<f64> {
@@ -483,6 +709,14 @@ impl MpcProblem {
                 let sc = if i < 2 || !terminal { ws } else { 1.0 };
                 quad.push((s0 + i, sc * c.slack_quadratic, 0.0));
                 lin.push((s0 + i, sc * c.slack_linear));
+            }
+        }
+        if l.near {
+            for k in 0..l.horizon {
+                for i in 0..l.humans {
+                    quad.push((l.near_slack(k, i), ws * c.slack_quadratic, 0.0));
+                    lin.push((l.near_slack(k, i), ws * c.slack_linear));
+                }
             }
         }
         self.quad = quad;
@@ -550,6 +784,30 @@ impl MpcProblem {
             }
             group_pending.push(hs);
         }
+        let mut block_jac = Vec::with_capacity(self.blocks.len());
+        let mut block_pending = Vec::with_capacity(self.blocks.len());
+        for (block, inputs, first) in &self.blocks {
+            let mut js = Vec::new();
+            for (r, support) in block.supports().into_iter().enumerate() {
+                for c in support {
+                    if let Slot::Var(j) = inputs[c] {
+                        js.push((r, c, jr.len()));
+                        jr.push(first + r);
+                        jc.push(j);
+                    }
+                }
+            }
+            block_jac.push(js);
+            let mut hs = Vec::new();
+            for (i, j) in block.hessian_pattern() {
+                if let (Slot::Var(a), Slot::Var(b)) = (inputs[i], inputs[j]) {
+                    let key = (a.max(b), a.min(b));
+                    hess.entry(key).or_insert(0);
+                    hs.push((i, j, key));
+                }
+            }
+            block_pending.push(hs);
+        }
         for &(v, _, _) in &self.quad {
             hess.entry((v, v)).or_insert(0);
         }
@@ -575,6 +833,15 @@ impl MpcProblem {
                     .collect()
             })
             .collect();
+        self.block_hess = block_pending
+            .into_iter()
+            .map(|hs| {
+                hs.into_iter()
+                    .map(|(i, j, key)| (i, j, hess[&key]))
+                    .collect()
+            })
+            .collect();
+        self.block_jac = block_jac;
         self.group_jac = group_jac;
         self.jac_rows = jr;
         self.jac_cols = jc;
@@ -649,7 +916,7 @@ impl NlpCallbacks for MpcProblem {
         self.layout.num_vars()
     }
     fn num_cons(&self) -> usize {
-        self.rows.len() + self.groups.len() * self.layout.kkt_rows()
+        self.layout.num_rows()
     }
     fn objective(&self, z: &[f64]) -> f64 {
         let q: f64 = self
@@ -682,6 +949,10 @@ impl NlpCallbacks for MpcProblem {
             let at = first + g * nr;
             group.values(&zl, &self.kkt, &mut c[at..at + nr]);
         }
+        for (block, inputs, first) in &self.blocks {
+            let zl = self.group_local(inputs, z);
+            block.values(&zl, &mut c[*first..*first + block.rows()]);
+        }
     }
     fn jacobian_structure(&self) -> (Vec<usize>, Vec<usize>) {
         (self.jac_rows.clone(), self.jac_cols.clone())
@@ -704,6 +975,14 @@ impl NlpCallbacks for MpcProblem {
             let zl = self.group_local(inputs, z);
             group.jacobian(&zl, &self.kkt, &mut scratch);
             let len = group.shape.len();
+            for &(r, c, slot) in slots {
+                vals[slot] = scratch.jac[r * len + c];
+            }
+        }
+        for ((block, inputs, _), slots) in self.blocks.iter().zip(&self.block_jac) {
+            let zl = self.group_local(inputs, z);
+            block.jacobian(&zl, &mut scratch.jac);
+            let len = block.len();
             for &(r, c, slot) in slots {
                 vals[slot] = scratch.jac[r * len + c];
             }
@@ -742,6 +1021,18 @@ impl NlpCallbacks for MpcProblem {
                 vals[slot] += scratch.hess[i * len + j];
             }
         }
+        for ((block, inputs, first), slots) in self.blocks.iter().zip(&self.block_hess) {
+            let mu = &lambda[*first..*first + block.rows()];
+            if mu.iter().all(|&m| m == 0.0) {
+                continue;
+            }
+            let zl = self.group_local(inputs, z);
+            block.hessian(&zl, mu, &mut scratch.hess);
+            let len = block.len();
+            for &(i, j, slot) in slots {
+                vals[slot] += scratch.hess[i * len + j];
+            }
+        }
     }
 }
 
@@ -766,6 +1057,9 @@ impl Nlp for MpcProblem {
                     for v in &mut lower[h + 4..h + 6 + l.lambdas()] {
                         *v = 0.0;
                     }
+                    if l.near {
+                        lower[l.near_slack(k, i)] = 0.0;
+                    }
                 }
             }
         }
@@ -787,6 +1081,13 @@ impl Nlp for MpcProblem {
                 let equality = r < shape.primal_row(0);
                 lower[first + r] = if equality { 0.0 } else { f64::NEG_INFINITY };
                 upper[first + r] = 0.0;
+            }
+        }
+        for (block, _, first) in &self.blocks {
+            let equality = matches!(block, SampleBlock::Update(_));
+            for r in *first..*first + block.rows() {
+                lower[r] = if equality { 0.0 } else { f64::NEG_INFINITY };
+                upper[r] = 0.0;
             }
         }
     }

@@ -1,7 +1,9 @@
 //! Warm start of the lower-level variables (sicnav-controller spec §1.10): along a given robot
 //! trajectory the humans are rolled forward stage by stage, each with its own lower-level
 //! ORCA QP solved directly ([`crate::lower_level`]), so that the KKT rows hold at the start;
-//! `λ` come from the QP's duals, `ξ, ξ2` from its solution.
+//! `λ` come from the QP's duals, `ξ, ξ2` from its solution. With prediction samples the
+//! weights and goals of each stage are updated from the rolled-out positions before the next
+//! stage's QPs (§1.8), and the near rows' slacks start at their violations.
 
 use crate::kkt::PA;
 use crate::lower_level::solve_lower_level;
@@ -19,6 +21,10 @@ pub(crate) fn roll_out_humans(problem: &MpcProblem, z: &mut [f64]) -> usize {
     let mut failed = 0;
     for (g, (group, inputs)) in problem.groups().iter().enumerate() {
         let (k, i) = (g / l.humans, g % l.humans);
+        if i == 0 && k > 0 {
+            // The goals of stage k follow from the humans' positions after stage k − 1.
+            problem.fill_update(k, z);
+        }
         let zl = problem.group_local(inputs, z);
         let sol = solve_lower_level(group, &zl, &p).unwrap_or_else(|| {
             failed += 1;
@@ -45,5 +51,6 @@ pub(crate) fn roll_out_humans(problem: &MpcProblem, z: &mut [f64]) -> usize {
         z[h + 5] = sol.xi2;
         z[h + 6..h + 6 + l.lambdas()].copy_from_slice(&sol.lambda);
     }
+    problem.fill_near_slacks(z);
     failed
 }

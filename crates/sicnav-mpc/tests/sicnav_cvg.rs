@@ -78,6 +78,7 @@ fn verification_of_a_standstill_plan_reports_the_separation() {
         human_goals: vec![[0.0, -0.7]],
         separation: vec![0.47],
         walls: vec![],
+        samples: None,
     };
     let p = MpcProblem::new(&config, data);
     let mut z = vec![0.0; p.layout().block() * config.horizon];

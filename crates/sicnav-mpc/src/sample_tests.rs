@@ -1,0 +1,379 @@
+//! Tests of the sample-based goal model (SICNav-JMID / iMID) inside the transcription: the
+//! update rows against sicnav-weights' independent implementation of §1.8, exact derivatives of
+//! the whole NLP, and the warm start satisfying every equality.
+
+use sicnav_ipm::{check_derivatives, Nlp, NlpCallbacks};
+use sicnav_weights::update::{individual_update_with_derivatives, joint_update_with_derivatives};
+use sicnav_weights::{SampleShape, Samples, Timing, UpdateConfig, WeightForm};
+
+use crate::config::MpcConfig;
+use crate::problem::{MpcData, MpcProblem, SampleGoals};
+use crate::sample_rows::{SampleBlock, UpdateBlock};
+use crate::warm_start::roll_out_humans;
+
+struct Rng(u64);
+
+impl Rng {
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
+    }
+}
+
+const S: usize = 15;
+const H: usize = 3;
+const T: usize = 8;
+
+/// Samples spread by `spread` (m) around `centre(i, j)` with random log-weights.
+fn samples(
+    form: WeightForm,
+    centre: impl Fn(usize, usize) -> [f64; 2],
+    spread: f64,
+    rng: &mut Rng,
+) -> Samples {
+    let mut pos = Vec::with_capacity(S * H * T);
+    for _ in 0..S {
+        for i in 0..H {
+            for j in 0..T {
+                let c = centre(i, j);
+                pos.push([
+                    c[0] + rng.uniform(-spread, spread),
+                    c[1] + rng.uniform(-spread, spread),
+                ]);
+            }
+        }
+    }
+    let sets = if form == WeightForm::Joint { 1 } else { H };
+    let logw = (0..sets * S).map(|_| rng.uniform(-3.0, 0.0)).collect();
+    Samples::new(
+        SampleShape::new(S, H, T),
+        pos,
+        form,
+        Some(logw),
+        Timing::after(0.0, 0.25),
+    )
+    .expect("samples")
+}
+
+fn data(config: &MpcConfig, form: WeightForm, rng: &mut Rng) -> MpcData {
+    let states: Vec<[f64; 4]> = (0..H)
+        .map(|_| {
+            [
+                rng.uniform(-0.6, 0.6),
+                rng.uniform(-2.0, 2.0),
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-1.2, 1.2),
+            ]
+        })
+        .collect();
+    let sg = SampleGoals {
+        samples: samples(form, |i, _| [states[i][0], states[i][1]], 0.3, rng),
+        update: UpdateConfig::reference(),
+        near_predictions: true,
+    };
+    MpcData {
+        initial: [0.1, -0.5, 1.0, 0.0, 0.3, 0.1, 0.0, 0.0],
+        goal: [0.0, 1.0],
+        humans: vec![vec![[0.0; 2]; H]; config.horizon],
+        human_goals: sg.initial_goals(),
+        human_states: states,
+        separation: vec![0.47; H],
+        walls: vec![
+            ([-0.875, -3.0], [-0.875, 3.0]),
+            ([0.875, -3.0], [0.875, 3.0]),
+        ],
+        samples: Some(sg),
+    }
+}
+
+/// A random point (as in the CVG tests) whose samples are then re-drawn close to its human
+/// positions, so that the weight updates sit on the data branch of `max(−κd, −20)`.
+fn problem_and_point(
+    config: &MpcConfig,
+    form: WeightForm,
+    rng: &mut Rng,
+) -> (MpcProblem, Vec<f64>) {
+    let mut d = data(config, form, rng);
+    let mut p = MpcProblem::new(config, d.clone());
+    let l = p.layout();
+    let mut z: Vec<f64> = (0..p.num_vars()).map(|_| rng.uniform(-0.6, 0.6)).collect();
+    for k in 0..l.horizon {
+        let s = l.state_after(k);
+        let a: f64 = rng.uniform(0.0, std::f64::consts::TAU);
+        z[s + 2] = a.sin();
+        z[s + 3] = a.cos();
+        for i in 0..l.humans {
+            let h = l.human(k, i);
+            z[h] = rng.uniform(-0.7, 0.7);
+            z[h + 1] = rng.uniform(-2.5, 2.5);
+            z[h + 2] = rng.uniform(-1.0, 1.0);
+            z[h + 3] = rng.uniform(-1.0, 1.0);
+            for v in &mut z[h + 4..h + 6 + l.lambdas()] {
+                *v = rng.uniform(0.05, 1.0);
+            }
+        }
+    }
+    for m in 1..l.horizon {
+        for set in 0..l.weight_sets() {
+            for q in 0..l.samples {
+                z[l.log_weights(m, set) + q] = rng.uniform(-4.0, 0.0);
+            }
+        }
+    }
+    for k in 0..l.horizon {
+        for i in 0..l.humans {
+            z[l.near_slack(k, i)] = rng.uniform(0.0, 0.5);
+        }
+    }
+    // Slice j is compared with the positions after stage j (variables of stage block j).
+    let near = |i: usize, j: usize| {
+        let h = l.human(j.min(l.horizon - 1), i);
+        [z[h], z[h + 1]]
+    };
+    let sg = d.samples.as_mut().expect("samples");
+    sg.samples = samples(form, near, 0.05, rng);
+    d.human_goals = sg.initial_goals();
+    p.set_data(d);
+    (p, z)
+}
+
+/// Every block's first differences match its Jacobian and second differences its Hessian
+/// diagonal within ±δ (no branch switch nearby), as in the CVG tests.
+fn blocks_away_from_branches(p: &MpcProblem, z: &[f64]) -> bool {
+    let delta = 1e-4;
+    let (mut jac, mut hess) = (Vec::new(), Vec::new());
+    for (block, inputs, _) in p.sample_blocks() {
+        let zl = p.group_local(inputs, z);
+        let (nr, len) = (block.rows(), block.len());
+        let mut f0 = vec![0.0; nr];
+        block.values(&zl, &mut f0);
+        block.jacobian(&zl, &mut jac);
+        for c in 0..len {
+            let (mut a, mut b) = (zl.clone(), zl.clone());
+            a[c] += delta;
+            b[c] -= delta;
+            let (mut fa, mut fb) = (vec![0.0; nr], vec![0.0; nr]);
+            block.values(&a, &mut fa);
+            block.values(&b, &mut fb);
+            for r in 0..nr {
+                let mut mu = vec![0.0; nr];
+                mu[r] = 1.0;
+                block.hessian(&zl, &mu, &mut hess);
+                let d1 = (fa[r] - fb[r]) / (2.0 * delta);
+                let d2 = (fa[r] + fb[r] - 2.0 * f0[r]) / (delta * delta);
+                let scale = 1.0 + jac[r * len + c].abs() + hess[c * len + c].abs();
+                if (d1 - jac[r * len + c]).abs() > 1e-5 * scale
+                    || (d2 - hess[c * len + c]).abs() > 1e-2 * scale
+                {
+                    return false;
+                }
+            }
+        }
+    }
+    true
+}
+
+#[test]
+fn derivatives_of_the_sample_transcriptions_match_finite_differences() {
+    for form in [WeightForm::Joint, WeightForm::Individual] {
+        for horizon in [4, 8] {
+            let config = MpcConfig {
+                horizon,
+                ..if form == WeightForm::Joint {
+                    MpcConfig::sicnav_jmid()
+                } else {
+                    MpcConfig::sicnav_imid()
+                }
+            };
+            let mut rng = Rng(77 + horizon as u64);
+            let (mut checked, mut tries) = (0, 0);
+            while checked < 3 && tries < 100 {
+                tries += 1;
+                let (p, z) = problem_and_point(&config, form, &mut rng);
+                if !blocks_away_from_branches(&p, &z) {
+                    continue;
+                }
+                let l = p.layout();
+                assert!(l.samples == S && l.near);
+                let report = check_derivatives(&p, &z, 1e-6);
+                assert!(
+                    report.passes(1e-5),
+                    "{form:?} N = {horizon}, try {tries}: {report:?}"
+                );
+                checked += 1;
+            }
+            assert_eq!(
+                checked, 3,
+                "{form:?} N = {horizon}: {checked} in {tries} tries"
+            );
+        }
+    }
+}
+
+/// The update rows against sicnav-weights: the new log-weights and goals of
+/// [`UpdateBlock::apply`] and the rows' derivatives with respect to the positions and the
+/// previous weights equal those of `joint_update_with_derivatives` /
+/// `individual_update_with_derivatives`.
+#[test]
+fn update_rows_agree_with_sicnav_weights() {
+    let mut rng = Rng(3);
+    for form in [WeightForm::Joint, WeightForm::Individual] {
+        for trial in 0..20 {
+            // Some samples near the positions (data branch), some far (floored).
+            let p: Vec<[f64; 2]> = (0..H)
+                .map(|_| [rng.uniform(-0.5, 0.5), rng.uniform(-2.0, 2.0)])
+                .collect();
+            let spread = if trial % 2 == 0 { 0.05 } else { 0.3 };
+            let sm = samples(form, |i, _| p[i], spread, &mut rng);
+            let cfg = UpdateConfig::reference();
+            let pair = sm.stage_pair(2, 3).expect("pair");
+            let prev = sm.log_weights_raw().to_vec();
+            let sets: Vec<Vec<usize>> = if form == WeightForm::Joint {
+                vec![(0..H).collect()]
+            } else {
+                (0..H).map(|i| vec![i]).collect()
+            };
+            let reference: Vec<_> = if form == WeightForm::Joint {
+                vec![joint_update_with_derivatives(&pair, &p, &prev, &cfg).expect("update")]
+            } else {
+                individual_update_with_derivatives(&pair, &p, &prev, &cfg).expect("update")
+            };
+            for (set, humans) in sets.iter().enumerate() {
+                let b = UpdateBlock::new(&sm, humans, 2, cfg);
+                let mut zl = vec![0.0; b.len()];
+                for q in 0..S {
+                    zl[b.prev(q)] = prev[set * S + q];
+                }
+                for (j, &h) in humans.iter().enumerate() {
+                    zl[b.position(j, 0)] = p[h][0];
+                    zl[b.position(j, 1)] = p[h][1];
+                }
+                let (logw, goals) = b.apply(&zl);
+                let (out, der) = &reference[set];
+                for q in 0..S {
+                    assert!(
+                        (logw[q] - out.log_weights[q]).abs() < 1e-10,
+                        "{form:?} logw"
+                    );
+                    zl[b.new_weight(q)] = logw[q];
+                }
+                for (j, g) in goals.iter().enumerate() {
+                    for c in 0..2 {
+                        assert!((g[c] - out.goals[j][c]).abs() < 1e-10, "{form:?} goal");
+                        zl[b.goal(j, c)] = g[c];
+                    }
+                }
+                let mut rows = vec![0.0; b.rows()];
+                b.values(&zl, &mut rows);
+                assert!(rows.iter().all(|r| r.abs() < 1e-10), "{rows:?}");
+                let mut jac = Vec::new();
+                b.jacobian(&zl, &mut jac);
+                let len = b.len();
+                for s in 0..S {
+                    for q in 0..S {
+                        let want = der.dlogw_dprev.get(s, q);
+                        let got = -jac[s * len + b.prev(q)];
+                        assert!((want - got).abs() < 1e-8 * (1.0 + want.abs()), "dprev");
+                    }
+                    for j in 0..humans.len() {
+                        for c in 0..2 {
+                            let want = der.dlogw_dp.get(s, 2 * j + c);
+                            let got = -jac[s * len + b.position(j, c)];
+                            assert!((want - got).abs() < 1e-8 * (1.0 + want.abs()), "dp");
+                        }
+                    }
+                }
+                // Goals: dg/dp = −(∂row_g/∂logw')·(∂logw'/∂p).
+                for j in 0..humans.len() {
+                    for c in 0..2 {
+                        let r = S + 2 * j + c;
+                        for col in 0..2 * humans.len() {
+                            let (jj, cc) = (col / 2, col % 2);
+                            let got: f64 = (0..S)
+                                .map(|s| {
+                                    -jac[r * len + b.new_weight(s)]
+                                        * -jac[s * len + b.position(jj, cc)]
+                                })
+                                .sum();
+                            let want = der.dgoal_dp.get(2 * j + c, col);
+                            assert!((want - got).abs() < 1e-8 * (1.0 + want.abs()), "dgoal");
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The warm start fills the weights and goals stage by stage: every equality of the
+/// transcription holds, the lower levels use the updated goals, and the near slacks cover
+/// their rows.
+#[test]
+fn warm_start_satisfies_every_sample_row() {
+    for config in [MpcConfig::sicnav_jmid(), MpcConfig::sicnav_imid()] {
+        let form = match config.goals {
+            crate::GoalModel::Samples(sm) => sm.form,
+            crate::GoalModel::Cvg => unreachable!("sample presets"),
+        };
+        let mut rng = Rng(11);
+        for _ in 0..5 {
+            let (p, mut z) = problem_and_point(&config, form, &mut rng);
+            let l = p.layout();
+            for k in 0..l.horizon {
+                z[l.control(k)] = 0.0;
+                z[l.control(k) + 1] = 0.0;
+                let s = l.state_after(k);
+                z[s..s + 8].copy_from_slice(&[0.1, -0.5, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+            }
+            assert_eq!(roll_out_humans(&p, &mut z), 0);
+            let mut c = vec![0.0; p.num_cons()];
+            p.constraints(&z, &mut c);
+            let (mut lo, mut hi) = (vec![0.0; c.len()], vec![0.0; c.len()]);
+            p.constraint_bounds(&mut lo, &mut hi);
+            // Lower-level rows to Clarabel's accuracy (multipliers recovered from its duals),
+            // the sample rows exactly.
+            let first_sample = p.sample_blocks()[0].2;
+            for r in l.kkt_row(0, 0)..c.len() {
+                let v = (lo[r] - c[r]).max(c[r] - hi[r]);
+                let tol = if r < first_sample { 1e-3 } else { 1e-9 };
+                assert!(v < tol, "{form:?} row {r}: {}", c[r]);
+            }
+            let check = crate::verify_lower_level(&p, &z);
+            assert!(check.max_velocity_error < 1e-6, "{check:?}");
+            // The goals of stage 1 moved with the weights (not the stage-0 goals).
+            let g1 = [z[l.goal(1, 0)], z[l.goal(1, 0) + 1]];
+            assert!(g1.iter().all(|v| v.is_finite()));
+            let blocks = p
+                .sample_blocks()
+                .iter()
+                .filter(|(b, _, _)| matches!(b, SampleBlock::Update(_)))
+                .count();
+            assert_eq!(blocks, (l.horizon - 1) * l.weight_sets());
+        }
+    }
+}
+
+#[test]
+fn sizes_of_the_sample_transcriptions() {
+    let mut rng = Rng(1);
+    for (config, sets) in [(MpcConfig::sicnav_jmid(), 1), (MpcConfig::sicnav_imid(), H)] {
+        let form = if sets == 1 {
+            WeightForm::Joint
+        } else {
+            WeightForm::Individual
+        };
+        let p = MpcProblem::new(&config, data(&config, form, &mut rng));
+        let l = p.layout();
+        let cvg = 4 * (17 + 45);
+        let extra = 3 * (sets * S + 2 * H) + 4 * H;
+        assert_eq!(p.num_vars(), cvg + extra);
+        assert_eq!(p.num_cons(), 4 * (15 + 39) + extra);
+        assert_eq!(l.weight_sets(), sets);
+        let (jr, jc) = p.jacobian_structure();
+        assert!(jr.iter().all(|&r| r < p.num_cons()) && jc.iter().all(|&c| c < p.num_vars()));
+        assert_eq!(p.complementarity_pairs().len(), 4 * 3 * (7 + 2));
+    }
+}
