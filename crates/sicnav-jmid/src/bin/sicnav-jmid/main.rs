@@ -2,13 +2,16 @@
 //!
 //! ```text
 //! sicnav-jmid eval --split eth --model cv-noise --samples 20 [--protocol published] [--out r.json]
-//! sicnav-jmid summary [--protocol leak-free|published] [--out table.json]
+//! sicnav-jmid summary [--protocol leak-free|published] [--out table.json] [--weights-dir DIR]
+//! sicnav-jmid train --split eth --model jmid --preset compact --seed 0 --out DIR [--resume]
+//! sicnav-jmid eval --split eth --model jmid --sampler ddim --steps 2 --weights FILE --out r.json
 //! ```
 
 mod models;
 mod progress;
 mod run_eval;
 mod summary;
+mod train;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -28,8 +31,11 @@ struct Cli {
 enum Command {
     /// Score one model on one split's test scene: ade, fde, sade, sfde (m).
     Eval(EvalArgs),
-    /// A Table-I-style table of the CV models over all five splits.
+    /// A Table-I-style table of the CV models (and trained diffusion models found under
+    /// `--weights-dir`) over all five splits.
     Summary(SummaryArgs),
+    /// Train iMID or JMID on a split's `train/` recordings.
+    Train(train::TrainArgs),
 }
 
 /// Options shared by every command.
@@ -47,6 +53,40 @@ struct Common {
     /// Velocity noise σ_v (m/s) of cv-noise.
     #[arg(long, default_value_t = sicnav_jmid::cv::DEFAULT_VELOCITY_STD)]
     velocity_std: f64,
+    /// Reverse sampler of the diffusion models.
+    #[arg(long, default_value = "ddim")]
+    sampler: SamplerArg,
+    /// DDIM steps (network calls).
+    #[arg(long, default_value_t = 2)]
+    steps: usize,
+    /// DDIM η (0 = deterministic).
+    #[arg(long, default_value_t = 0.0)]
+    eta: f64,
+    /// Weights (safetensors) of the diffusion model (`--model imid|jmid`).
+    #[arg(long)]
+    weights: Option<PathBuf>,
+}
+
+/// `--sampler` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum SamplerArg {
+    /// Ancestral sampling over all 100 steps.
+    Ddpm,
+    /// DDIM over `--steps` steps with `--eta`.
+    Ddim,
+}
+
+impl Common {
+    /// The sampler chosen by `--sampler`, `--steps`, `--eta`.
+    fn sampler(&self) -> sicnav_jmid::Sampler {
+        match self.sampler {
+            SamplerArg::Ddpm => sicnav_jmid::Sampler::Ddpm,
+            SamplerArg::Ddim => sicnav_jmid::Sampler::Ddim {
+                steps: self.steps,
+                eta: self.eta,
+            },
+        }
+    }
 }
 
 #[derive(Args, Debug)]
@@ -78,6 +118,10 @@ struct SummaryArgs {
     /// Write all results as JSON here.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Folder with trained weights `<split>/<imid|jmid>.safetensors`; every one present
+    /// adds a row (evaluated with `--sampler/--steps/--eta`).
+    #[arg(long)]
+    weights_dir: Option<PathBuf>,
     #[command(flatten)]
     common: Common,
 }
@@ -111,6 +155,10 @@ enum ModelArg {
     Cv,
     /// Constant velocity with Gaussian velocity noise (K samples).
     CvNoise,
+    /// MID: the diffusion model with agents independent (needs `--weights`).
+    Imid,
+    /// JMID: the joint diffusion model (needs `--weights`).
+    Jmid,
 }
 
 /// `--protocol` values.
@@ -136,6 +184,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Eval(a) => run_eval::run(&a),
         Command::Summary(a) => summary::run(&a),
+        Command::Train(a) => train::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -22,6 +22,14 @@ pub struct Record {
     /// σ_v (m/s) of cv-noise (absent for deterministic models).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub velocity_std: Option<f64>,
+    /// Sampler of a diffusion model.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sampler: Option<sicnav_jmid::Sampler>,
+    /// Weights file of a diffusion model.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub weights: Option<std::path::PathBuf>,
+    /// Wall-clock seconds of the evaluation.
+    pub seconds: f64,
 }
 
 /// Scores `model` on `part` of `split` with a progress bar.
@@ -32,6 +40,7 @@ pub fn score(
     protocol: &Protocol,
     c: &Common,
 ) -> Result<Record, JmidError> {
+    let start = std::time::Instant::now();
     let scenes = part_scenes(&c.data, split, part, protocol)?;
     let mut predictor = models::build(model, c)?;
     let name = predictor.name();
@@ -49,6 +58,9 @@ pub fn score(
         part,
         seed: c.seed,
         velocity_std: (model == ModelArg::CvNoise).then_some(c.velocity_std),
+        sampler: models::kind_of(model).map(|_| c.sampler()),
+        weights: models::kind_of(model).and(c.weights.clone()),
+        seconds: start.elapsed().as_secs_f64(),
     })
 }
 

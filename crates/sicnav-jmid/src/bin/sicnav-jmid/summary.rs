@@ -1,11 +1,20 @@
-//! `sicnav-jmid summary`: a Table-I-style Markdown table of the CV models over all splits.
+//! `sicnav-jmid summary`: a Table-I-style Markdown table over all splits: the CV models,
+//! and every trained diffusion model found as `<weights-dir>/<split>/<imid|jmid>.safetensors`
+//! (a split without weights shows `–`, and the row then has no average).
 
 use sicnav_jmid::{JmidError, Part, Protocol, SplitName};
 
 use crate::run_eval::{score, write_json, Record};
-use crate::{ModelArg, ProtocolArg, SummaryArgs};
+use crate::{Common, ModelArg, ProtocolArg, SummaryArgs};
 
-const MODELS: [ModelArg; 2] = [ModelArg::Cv, ModelArg::CvNoise];
+const CV_MODELS: [ModelArg; 2] = [ModelArg::Cv, ModelArg::CvNoise];
+const DIFFUSION: [(ModelArg, &str); 2] = [(ModelArg::Imid, "imid"), (ModelArg::Jmid, "jmid")];
+
+/// One table row: its label and one cell per split.
+struct Row {
+    label: String,
+    cells: Vec<Option<Record>>,
+}
 
 /// Runs the command.
 pub fn run(a: &SummaryArgs) -> Result<(), JmidError> {
@@ -16,15 +25,41 @@ pub fn run(a: &SummaryArgs) -> Result<(), JmidError> {
     let mut all = Vec::new();
     for protocol in &protocols {
         let mut rows = Vec::new();
-        for model in MODELS {
-            let mut row = Vec::new();
+        for model in CV_MODELS {
+            let mut cells = Vec::new();
             for split in SplitName::ALL {
-                row.push(score(split, Part::Test, model, protocol, &a.common)?);
+                cells.push(Some(score(split, Part::Test, model, protocol, &a.common)?));
             }
-            rows.push(row);
+            let label = cells
+                .iter()
+                .flatten()
+                .next()
+                .map_or_else(String::new, |r| r.report.model.clone());
+            rows.push(Row { label, cells });
+        }
+        if let Some(dir) = &a.weights_dir {
+            for (model, file) in DIFFUSION {
+                let mut cells = Vec::new();
+                for split in SplitName::ALL {
+                    let path = dir.join(split.as_str()).join(format!("{file}.safetensors"));
+                    if !path.is_file() {
+                        cells.push(None);
+                        continue;
+                    }
+                    let c = Common {
+                        weights: Some(path),
+                        ..a.common.clone()
+                    };
+                    cells.push(Some(score(split, Part::Test, model, protocol, &c)?));
+                }
+                if let Some(r) = cells.iter().flatten().next() {
+                    let label = r.report.model.clone();
+                    rows.push(Row { label, cells });
+                }
+            }
         }
         print_table(protocol, a.common.samples, &rows);
-        all.extend(rows.into_iter().flatten());
+        all.extend(rows.into_iter().flat_map(|r| r.cells).flatten());
     }
     if let Some(out) = &a.out {
         write_json(out, &all)?;
@@ -32,7 +67,7 @@ pub fn run(a: &SummaryArgs) -> Result<(), JmidError> {
     Ok(())
 }
 
-fn print_table(protocol: &Protocol, samples: usize, rows: &[Vec<Record>]) {
+fn print_table(protocol: &Protocol, samples: usize, rows: &[Row]) {
     println!(
         "\nprotocol {}, best of {samples}: ADE/FDE (per agent) and SADE/SFDE (per scene), m\n",
         protocol.name()
@@ -40,34 +75,31 @@ fn print_table(protocol: &Protocol, samples: usize, rows: &[Vec<Record>]) {
     let head: Vec<String> = SplitName::ALL.iter().map(|s| s.to_string()).collect();
     println!("| model | metric | {} | avg |", head.join(" | "));
     println!("|---|---|{}---|", "---|".repeat(head.len()));
+    type Pick = fn(&Record) -> (f64, f64);
+    let picks: [(&str, Pick); 2] = [
+        ("ADE/FDE", |r| (r.report.metrics.ade, r.report.metrics.fde)),
+        ("SADE/SFDE", |r| {
+            (r.report.metrics.sade, r.report.metrics.sfde)
+        }),
+    ];
     for row in rows {
-        let Some(first) = row.first() else { continue };
-        for (label, pick) in [
-            (
-                "ADE/FDE",
-                (|r: &Record| (r.report.metrics.ade, r.report.metrics.fde))
-                    as fn(&Record) -> (f64, f64),
-            ),
-            ("SADE/SFDE", |r: &Record| {
-                (r.report.metrics.sade, r.report.metrics.sfde)
-            }),
-        ] {
-            let cells: Vec<(f64, f64)> = row.iter().map(pick).collect();
-            let n = cells.len() as f64;
-            let avg = (
-                cells.iter().map(|c| c.0).sum::<f64>() / n,
-                cells.iter().map(|c| c.1).sum::<f64>() / n,
-            );
+        for (label, pick) in picks {
+            let cells: Vec<Option<(f64, f64)>> =
+                row.cells.iter().map(|c| c.as_ref().map(pick)).collect();
+            let present: Vec<(f64, f64)> = cells.iter().flatten().copied().collect();
+            let avg = (present.len() == cells.len() && !present.is_empty()).then(|| {
+                let n = present.len() as f64;
+                (
+                    present.iter().map(|c| c.0).sum::<f64>() / n,
+                    present.iter().map(|c| c.1).sum::<f64>() / n,
+                )
+            });
             let text: Vec<String> = cells
                 .iter()
                 .chain(std::iter::once(&avg))
-                .map(|(x, y)| format!("{x:.2}/{y:.2}"))
+                .map(|c| c.map_or_else(|| "–".to_string(), |(x, y)| format!("{x:.2}/{y:.2}")))
                 .collect();
-            println!(
-                "| {} | {label} | {} |",
-                first.report.model,
-                text.join(" | ")
-            );
+            println!("| {} | {label} | {} |", row.label, text.join(" | "));
         }
     }
 }

@@ -1,0 +1,54 @@
+//! Joint sampling cost: 100 joint samples of 3 humans (one scene), DDIM with 2 and 5
+//! steps, compact and full presets, random-init weights (timing does not depend on the
+//! values). Run on one core: `RAYON_NUM_THREADS=1 cargo bench -p sicnav-jmid --bench
+//! jmid_sample`. Each iteration is one `TrajectoryPredictor::predict` call: encoder once
+//! per human, then the reverse chains, then integration to positions.
+
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use sicnav_jmid::model::predictor::scene_from_positions;
+use sicnav_jmid::model::{DiffusionModel, DiffusionPredictor, ModelConfig, ModelKind, Sampler};
+use sicnav_jmid::TrajectoryPredictor;
+
+fn three_humans() -> Vec<Vec<[f64; 2]>> {
+    let walk = |x0: f64, y0: f64, vx: f64, vy: f64| {
+        (0..8)
+            .map(|k| [x0 + vx * 0.4 * k as f64, y0 + vy * 0.4 * k as f64])
+            .collect::<Vec<_>>()
+    };
+    vec![
+        walk(0.0, 0.0, 1.2, 0.1),
+        walk(4.0, 1.0, -1.0, 0.0),
+        walk(-1.0, 2.0, 0.3, -0.8),
+    ]
+}
+
+fn bench(c: &mut Criterion) {
+    let scene = match scene_from_positions(&three_humans(), 7) {
+        Ok(s) => s,
+        Err(e) => panic!("bench scene: {e}"),
+    };
+    for preset in ["compact", "full"] {
+        let mut group = c.benchmark_group(format!("jmid_{preset}_100x3"));
+        if preset == "full" {
+            group.sample_size(10);
+            group.measurement_time(Duration::from_secs(20));
+        }
+        for steps in [2, 5] {
+            let cfg = ModelConfig::preset(preset).unwrap_or_else(|e| panic!("{e}"));
+            let model =
+                DiffusionModel::new(cfg, ModelKind::Jmid, 0).unwrap_or_else(|e| panic!("{e}"));
+            let sampler = Sampler::Ddim { steps, eta: 0.0 };
+            let mut p =
+                DiffusionPredictor::new(model, 100, sampler, 0).unwrap_or_else(|e| panic!("{e}"));
+            group.bench_function(format!("ddim{steps}"), |b| {
+                b.iter(|| p.predict(&scene).unwrap_or_else(|e| panic!("{e}")))
+            });
+        }
+        group.finish();
+    }
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
