@@ -6,10 +6,16 @@
 
 use std::time::Duration;
 
+use candle_core::{Device, Tensor};
 use criterion::{criterion_group, criterion_main, Criterion};
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+use sicnav_jmid::model::noise::gaussian_tensor;
 use sicnav_jmid::model::predictor::scene_from_positions;
+use sicnav_jmid::model::{AgentFeatures, FeatureBatch};
 use sicnav_jmid::model::{DiffusionModel, DiffusionPredictor, ModelConfig, ModelKind, Sampler};
 use sicnav_jmid::TrajectoryPredictor;
+use sicnav_jmid::FUTURE_STEPS;
 
 fn three_humans() -> Vec<Vec<[f64; 2]>> {
     let walk = |x0: f64, y0: f64, vx: f64, vy: f64| {
@@ -48,6 +54,43 @@ fn bench(c: &mut Criterion) {
         }
         group.finish();
     }
+    // Where the compact DDIM-2 time goes: one denoiser call on (100, 3, 12, 2), and the
+    // encoder on 3 humans.
+    let cfg = ModelConfig::preset("compact").unwrap_or_else(|e| panic!("{e}"));
+    let model = DiffusionModel::new(cfg, ModelKind::Jmid, 0).unwrap_or_else(|e| panic!("{e}"));
+    let feats: Vec<AgentFeatures> = scene
+        .agents
+        .iter()
+        .map(|a| AgentFeatures::of(a).unwrap_or_else(|e| panic!("{e}")))
+        .collect();
+    let refs: Vec<&AgentFeatures> = feats.iter().collect();
+    let batch = FeatureBatch::new(&refs, &Device::Cpu).unwrap_or_else(|e| panic!("{e}"));
+    let mut group = c.benchmark_group("jmid_compact_parts");
+    group.bench_function("encoder_3", |b| {
+        b.iter(|| {
+            model
+                .context(&batch, None)
+                .unwrap_or_else(|e| panic!("{e}"))
+        })
+    });
+    let ctx = model
+        .context(&batch, None)
+        .and_then(|c| Ok(c.unsqueeze(0)?))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let mut rng = StdRng::seed_from_u64(0);
+    let x = gaussian_tensor(&mut rng, (100, 3, FUTURE_STEPS, 2), &Device::Cpu)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let beta = Tensor::full(0.02f32, (1, 3, 1), &Device::Cpu).unwrap_or_else(|e| panic!("{e}"));
+    for fused in [true, false] {
+        group.bench_function(format!("denoiser_call_fused_{fused}"), |b| {
+            b.iter(|| {
+                model
+                    .predict_noise(&x, &beta, &ctx, None, None, fused)
+                    .unwrap_or_else(|e| panic!("{e}"))
+            })
+        });
+    }
+    group.finish();
 }
 
 criterion_group!(benches, bench);

@@ -95,12 +95,16 @@ fn every_parameter_gets_a_nonzero_gradient() {
     }
 }
 
-/// Runs the denoiser on `x (1, A, 12, 2)` and `ctx (1, A, c)`.
+/// Runs the denoiser on `x (1, A, 12, 2)` and `ctx (1, A, c)` (fused kernels).
 fn noise(model: &DiffusionModel, x: &Tensor, ctx: &Tensor) -> Vec<f32> {
+    noise_with(model, x, ctx, true)
+}
+
+fn noise_with(model: &DiffusionModel, x: &Tensor, ctx: &Tensor, fused: bool) -> Vec<f32> {
     let a = x.dim(1).unwrap();
     let beta = Tensor::full(0.02f32, (1, a, 1), &Device::Cpu).unwrap();
     model
-        .predict_noise(x, &beta, ctx, None, None)
+        .predict_noise(x, &beta, ctx, None, None, fused)
         .unwrap()
         .flatten_all()
         .unwrap()
@@ -147,6 +151,25 @@ fn jmid_is_equivariant_to_agent_order_and_joint() {
 }
 
 #[test]
+fn fused_sampling_kernels_match_the_differentiable_ones() {
+    for kind in [ModelKind::Imid, ModelKind::Jmid] {
+        let model = DiffusionModel::new(tiny(0.0), kind, 6).unwrap();
+        let mut rng = StdRng::seed_from_u64(2);
+        let dev = Device::Cpu;
+        let x = gaussian_tensor(&mut rng, (1, 3, FUTURE_STEPS, 2), &dev).unwrap();
+        let ctx = gaussian_tensor(&mut rng, (1, 3, model.config.context_dim()), &dev).unwrap();
+        let (a, b) = (
+            noise_with(&model, &x, &ctx, true),
+            noise_with(&model, &x, &ctx, false),
+        );
+        assert!(
+            a.iter().zip(&b).all(|(u, v)| (u - v).abs() < 1e-4),
+            "{kind}"
+        );
+    }
+}
+
+#[test]
 fn padding_is_invisible_to_jmid() {
     // A scene padded with a masked fake agent gives the same noise for the real agents.
     let model = DiffusionModel::new(tiny(0.0), ModelKind::Jmid, 4).unwrap();
@@ -157,7 +180,7 @@ fn padding_is_invisible_to_jmid() {
     let beta = Tensor::full(0.01f32, (1, 3, 1), &dev).unwrap();
     let mask = Tensor::new(&[[1f32, 1.0, 0.0]], &dev).unwrap();
     let full = model
-        .predict_noise(&x, &beta, &ctx, Some(&mask), None)
+        .predict_noise(&x, &beta, &ctx, Some(&mask), None, false)
         .unwrap();
     let two = model
         .predict_noise(
@@ -166,6 +189,7 @@ fn padding_is_invisible_to_jmid() {
             &ctx.narrow(1, 0, 2).unwrap(),
             None,
             None,
+            true,
         )
         .unwrap();
     let a: Vec<f32> = full

@@ -83,7 +83,8 @@ impl Denoiser {
     /// * `e`: `(B, A, ctx + 3)` or `(1, A, ctx + 3)` conditioning;
     /// * `agent_mask`: `(B, A)` with 1 for real agents and 0 for padding (JMID batches of
     ///   scenes with different agent counts; padded agents are hidden from attention);
-    /// * `drop`: training dropout.
+    /// * `drop`: training dropout;
+    /// * `fused`: candle's fused layer norm / softmax (faster, **no gradient**: sampling).
     ///
     /// # Errors
     /// candle errors (shape clashes).
@@ -93,6 +94,7 @@ impl Denoiser {
         e: &Tensor,
         agent_mask: Option<&Tensor>,
         mut drop: Option<&mut Dropout>,
+        fused: bool,
     ) -> candle_core::Result<Tensor> {
         let (b, a, t, _) = x.dims4()?;
         let e = e.unsqueeze(2)?;
@@ -115,7 +117,7 @@ impl Denoiser {
             }
         };
         for layer in &self.layers {
-            h = layer.forward(&h, key_mask.as_ref(), drop.as_deref_mut())?;
+            h = layer.forward(&h, key_mask.as_ref(), drop.as_deref_mut(), fused)?;
         }
         let mut h = h.reshape((b, a, t, self.d))?;
         for csl in &self.head {

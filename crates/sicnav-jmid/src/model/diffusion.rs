@@ -127,7 +127,8 @@ impl DiffusionModel {
     }
 
     /// The predicted noise for `x (B, A, 12, 2)` at per-agent noise levels
-    /// `beta (B or 1, A, 1)`, contexts `ctx (B or 1, A, ctx)`.
+    /// `beta (B or 1, A, 1)`, contexts `ctx (B or 1, A, ctx)`; `fused` = candle's fused
+    /// layer norm and softmax (same values to ~1e-6, no backward pass: sampling only).
     ///
     /// # Errors
     /// candle errors.
@@ -138,9 +139,10 @@ impl DiffusionModel {
         ctx: &Tensor,
         mask: Option<&Tensor>,
         drop: Option<&mut Dropout>,
+        fused: bool,
     ) -> Result<Tensor, JmidError> {
         let e = Self::conditioning(beta, ctx)?;
-        Ok(self.denoiser.forward(x, &e, mask, drop)?)
+        Ok(self.denoiser.forward(x, &e, mask, drop, fused)?)
     }
 
     /// The noise-MSE loss of `batch` (scalar tensor), with diffusion times, noise and
@@ -185,6 +187,7 @@ impl DiffusionModel {
             &ctx,
             Some(&batch.mask),
             use_drop.then_some(&mut drop),
+            false,
         )?;
         let m = batch.mask.unsqueeze(2)?.unsqueeze(3)?;
         let sq = (eps_hat - eps)?.sqr()?.broadcast_mul(&m)?;
@@ -217,7 +220,7 @@ impl DiffusionModel {
         let mut x = gaussian_tensor(rng, (samples, a, FUTURE_STEPS, 2), &self.device)?;
         for u in updates {
             let beta = Tensor::full(self.schedule.beta[u.t] as f32, (1, a, 1), &self.device)?;
-            let eps = self.predict_noise(&x, &beta, &ctx, None, None)?;
+            let eps = self.predict_noise(&x, &beta, &ctx, None, None, true)?;
             let mut next = ((&x * u.a)? + (eps * u.b)?)?;
             if u.sigma > 0.0 {
                 let z = gaussian_tensor(rng, x.shape(), &self.device)?;

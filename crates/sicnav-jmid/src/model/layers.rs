@@ -108,6 +108,17 @@ impl LayerNorm {
     }
 }
 
+impl LayerNorm {
+    /// The same normalisation through candle's fused kernel, which has **no backward
+    /// pass**: for sampling only (about 3× fewer passes over the data).
+    ///
+    /// # Errors
+    /// candle errors.
+    pub fn forward_fused(&self, x: &Tensor) -> candle_core::Result<Tensor> {
+        candle_nn::ops::layer_norm(x, &self.gamma, &self.beta, LAYER_NORM_EPS as f32)
+    }
+}
+
 impl Module for LayerNorm {
     fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
         let mean = x.mean_keepdim(D::Minus1)?;
@@ -202,11 +213,17 @@ impl SelfAttention {
         })
     }
 
-    /// `x`: `(B, L, d)`; `key_mask`: additive `(B, 1, 1, L)` mask or `None`.
+    /// `x`: `(B, L, d)`; `key_mask`: additive `(B, 1, 1, L)` mask or `None`; `fused`
+    /// uses candle's fused softmax (no backward pass: sampling only).
     ///
     /// # Errors
     /// candle errors.
-    pub fn forward(&self, x: &Tensor, key_mask: Option<&Tensor>) -> candle_core::Result<Tensor> {
+    pub fn forward(
+        &self,
+        x: &Tensor,
+        key_mask: Option<&Tensor>,
+        fused: bool,
+    ) -> candle_core::Result<Tensor> {
         let (b, l, d) = x.dims3()?;
         let dh = d / self.heads;
         let qkv = self.in_proj.forward(x)?;
@@ -222,7 +239,11 @@ impl SelfAttention {
             Some(m) => scores.broadcast_add(m)?,
             None => scores,
         };
-        let attn = candle_nn::ops::softmax(&scores, D::Minus1)?;
+        let attn = if fused {
+            candle_nn::ops::softmax_last_dim(&scores)?
+        } else {
+            candle_nn::ops::softmax(&scores, D::Minus1)?
+        };
         let out = attn
             .matmul(&v)?
             .transpose(1, 2)?
@@ -258,7 +279,8 @@ impl EncoderLayer {
         })
     }
 
-    /// `x`: `(B, L, d)`.
+    /// `x`: `(B, L, d)`; `fused` selects candle's fused layer norm and softmax, which
+    /// have no backward pass (sampling only).
     ///
     /// # Errors
     /// candle errors.
@@ -267,12 +289,20 @@ impl EncoderLayer {
         x: &Tensor,
         key_mask: Option<&Tensor>,
         mut drop: Option<&mut Dropout>,
+        fused: bool,
     ) -> candle_core::Result<Tensor> {
-        let a = maybe_drop(self.attn.forward(x, key_mask)?, drop.as_deref_mut())?;
-        let x = self.ln1.forward(&(x + a)?)?;
+        let norm = |ln: &LayerNorm, y: &Tensor| {
+            if fused {
+                ln.forward_fused(y)
+            } else {
+                ln.forward(y)
+            }
+        };
+        let a = maybe_drop(self.attn.forward(x, key_mask, fused)?, drop.as_deref_mut())?;
+        let x = norm(&self.ln1, &(x + a)?)?;
         let h = maybe_drop(self.ff1.forward(&x)?.relu()?, drop.as_deref_mut())?;
         let f = maybe_drop(self.ff2.forward(&h)?, drop)?;
-        self.ln2.forward(&(x + f)?)
+        norm(&self.ln2, &(x + f)?)
     }
 }
 
