@@ -338,3 +338,14 @@ fn bad_input_is_a_typed_error() {
         Err(JmidError::Config { .. })
     ));
 }
+
+#[test]
+fn preset_parameter_counts() {
+    // Spec §1.7: the parameters of MID that receive gradients, 7,082,768 (MID also holds
+    // 32,896 additive-attention weights over edge types, the identity with one edge type,
+    // left out here).
+    let full = DiffusionModel::new(ModelConfig::preset("full").unwrap(), ModelKind::Jmid, 0);
+    assert_eq!(full.unwrap().parameter_count(), 7_082_768);
+    let compact = DiffusionModel::new(ModelConfig::preset("compact").unwrap(), ModelKind::Imid, 0);
+    assert_eq!(compact.unwrap().parameter_count(), 28_160);
+}
