@@ -190,7 +190,13 @@ fn bad_input_gives_clear_errors() {
 
 #[test]
 fn mpc_planners_run_from_the_cli() {
-    for planner in ["mpc-cvmm", "sicnav-cvg"] {
+    for planner in [
+        "mpc-cvmm",
+        "sicnav-cvg",
+        "sicnav-np",
+        "sicnav-jmid",
+        "sicnav-imid",
+    ] {
         let d = tmp(planner);
         let text = run_ok(&[
             "sim",
@@ -213,7 +219,10 @@ fn mpc_planners_run_from_the_cli() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("sicnav-cvg") && err.contains("mpc-cvmm") && err.contains("dwa"),
+        err.contains("sicnav-cvg")
+            && err.contains("sicnav-jmid")
+            && err.contains("mpc-cvmm")
+            && err.contains("dwa"),
         "{err}"
     );
 }

@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release -p sicnav-mpc --example closed_loop -- [planner] [episodes] [record.json]`
 //! (defaults `sicnav-cvg`, 10; env `FIRST=i` starts at episode i; `VERIFY`, `PENALTY`, `CTOL`,
-//! `SLACK_Z`, `SLACK_LIN`, `BUDGET_MS`, `TRACE=i` change the configuration or print episode i). With a third argument the observations are written there
+//! `SLACK_Z`, `SLACK_LIN`, `GOAL_H`, `HUMAN_VMAX`, `TURN_RATE`, `BUDGET_MS`, `TRACE=i` change the configuration or print episode i). With a third argument the observations are written there
 //! (one JSON line each: robot, goal, humans, walls) for offline solve-time measurements.
 
 use std::io::Write;
@@ -77,6 +77,9 @@ fn main() {
     let record = args.get(3).cloned();
     let mut config = match name {
         "mpc-cvmm" => MpcConfig::reference(),
+        "sicnav-np" => MpcConfig::sicnav_np(),
+        "sicnav-jmid" => MpcConfig::sicnav_jmid(),
+        "sicnav-imid" => MpcConfig::sicnav_imid(),
         _ => MpcConfig::sicnav_cvg(),
     };
     if std::env::var("VERIFY").is_ok() {
@@ -93,6 +96,15 @@ fn main() {
     }
     if let Ok(p) = std::env::var("SLACK_LIN") {
         config.slack_linear = p.parse().expect("SLACK_LIN");
+    }
+    if let Ok(p) = std::env::var("GOAL_H") {
+        config.orca.goal_horizon = p.parse().expect("GOAL_H");
+    }
+    if let Ok(p) = std::env::var("HUMAN_VMAX") {
+        config.orca.max_speed = p.parse().expect("HUMAN_VMAX");
+    }
+    if let Ok(p) = std::env::var("TURN_RATE") {
+        config.weights.turn_rate = p.parse().expect("TURN_RATE");
     }
     if let Ok(p) = std::env::var("BUDGET_MS") {
         config.time_budget = std::time::Duration::from_millis(p.parse().expect("BUDGET_MS"));

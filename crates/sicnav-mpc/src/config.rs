@@ -261,6 +261,19 @@ impl MpcConfig {
         }
     }
 
+    /// SICNav-np: SICNav-CVG with the human-model assumption of the authors' T-RO code
+    /// (§1.12, `campc.py` L1285-1314): goals `g = p + 2v` with `v_pref = g − p`, i.e. each
+    /// modelled human prefers twice its current velocity, capped at
+    /// `human_v_max_assumption` = 0.5 m/s (instead of the RA-L code's 1.49 m/s toward
+    /// `p + 3v`). Here `v_pref = (g − p)/Δt`, so the goal horizon is `2Δt`; the speed cap
+    /// is the lower level's `v_max`. Everything else as [`MpcConfig::sicnav_cvg`].
+    pub fn sicnav_np() -> Self {
+        let mut c = Self::sicnav_cvg();
+        c.orca.goal_horizon = 2.0 * c.dt;
+        c.orca.max_speed = 0.5;
+        c
+    }
+
     /// SICNav-JMID: the bilevel model with goals from joint prediction samples (§1.8), the
     /// relaxation scaling σξ forced to 1 and no cost-decrease requirement, as in the
     /// reference's MID path (§1.4, §1.9).

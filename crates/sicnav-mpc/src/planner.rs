@@ -209,6 +209,12 @@ impl MpcPlanner {
         Self::build("sicnav-cvg", MpcConfig::sicnav_cvg())
     }
 
+    /// SICNav-np: SICNav-CVG with the T-RO code's human-model assumption
+    /// ([`MpcConfig::sicnav_np`]).
+    pub fn sicnav_np() -> Self {
+        Self::build("sicnav-np", MpcConfig::sicnav_np())
+    }
+
     /// SICNav-JMID with the built-in noisy constant-velocity predictor (joint samples).
     pub fn sicnav_jmid() -> Self {
         Self::build("sicnav-jmid", MpcConfig::sicnav_jmid())
@@ -545,6 +551,9 @@ impl MpcPlanner {
         let (start, failed) = self.start_from_controls(solver.problem(), &controls);
         self.report.warm_start_failures = failed;
         let start_cost = sicnav_ipm::NlpCallbacks::objective(solver.problem(), &start);
+        // The deadline counts the prediction and the warm start already spent.
+        let remaining = self.config.time_budget.as_secs_f64() - t0.elapsed().as_secs_f64();
+        let settings = self.settings(remaining);
         let Some(solver) = self.solver.as_mut() else {
             return Err(MpcError::Solver("no solver".into()));
         };
@@ -612,8 +621,12 @@ impl Planner for MpcPlanner {
         &self.name
     }
 
+    /// Starts an episode: forgets the previous plan, the history and the solver (whose
+    /// inertia-correction memory would otherwise carry over), and re-seeds the built-in
+    /// predictor, so that a reset planner plans exactly as a new one.
     fn reset(&mut self, _first: &Observation) {
         self.previous = None;
+        self.solver = None;
         self.past.clear();
         if !self.custom_predictor {
             self.predictor = Self::default_predictor(&self.config);

@@ -407,6 +407,7 @@ impl MpcProblem {
     }
 
     /// The sample-model blocks with their local inputs and first row.
+    #[cfg(test)]
     pub(crate) fn sample_blocks(&self) -> &[(SampleBlock, Vec<Slot>, usize)] {
         &self.blocks
     }

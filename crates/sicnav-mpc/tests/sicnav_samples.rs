@@ -1,0 +1,153 @@
+//! SICNav-JMID / iMID (goals from weighted prediction samples) and SICNav-np: registration,
+//! a first step checked by the independent lower-level verification, a custom predictor,
+//! typed prediction errors, closed-loop runs, and that a reset planner plans as a new one.
+
+use sicnav_mpc::{planner, Decision, MpcConfig, MpcPlanner, PLANNER_NAMES};
+use sicnav_sim::{run_episode, Action, Observation, Planner, ScenarioConfig};
+use sicnav_weights::{ConstantVelocity, History, Predictor, Samples, WeightsError};
+
+/// Records the first observation of an episode and stands still.
+struct Capture(Option<Observation>);
+
+impl Planner for Capture {
+    fn name(&self) -> &str {
+        "capture"
+    }
+    fn reset(&mut self, first: &Observation) {
+        self.0 = Some(first.clone());
+    }
+    fn plan(&mut self, _o: &Observation) -> Action {
+        Action { v: 0.0, omega: 0.0 }
+    }
+}
+
+fn first_observation(index: u64) -> Observation {
+    let mut c = Capture(None);
+    run_episode(&ScenarioConfig::reference(), index, &mut c).expect("episode");
+    c.0.expect("observation")
+}
+
+fn slow(mut config: MpcConfig) -> MpcConfig {
+    // Generous budget: the test profile is slower than release.
+    config.time_budget = std::time::Duration::from_millis(2000);
+    config
+}
+
+#[test]
+fn sample_planners_are_named() {
+    for name in ["sicnav-jmid", "sicnav-imid", "sicnav-np"] {
+        assert!(PLANNER_NAMES.contains(&name));
+        assert_eq!(planner(name).expect("planner").name(), name);
+    }
+}
+
+/// The first step of SICNav-JMID and -iMID: accepted, and every human's velocity in the plan
+/// is that human's own lower-level QP solution at the plan's states (whose goals come from the
+/// re-weighted samples).
+#[test]
+fn first_steps_match_the_lower_level_solutions() {
+    for config in [MpcConfig::sicnav_jmid(), MpcConfig::sicnav_imid()] {
+        let mut config = slow(config);
+        config.orca.verify = true;
+        let mut accepted = 0;
+        for index in 0..3 {
+            let obs = first_observation(index);
+            let mut p = MpcPlanner::new("sample", config.clone()).expect("config");
+            p.reset(&obs);
+            let a = p.plan(&obs);
+            assert!(a.v.is_finite() && a.omega.is_finite());
+            let r = p.last_report().clone();
+            if r.decision != Decision::Mpc {
+                continue;
+            }
+            accepted += 1;
+            let check = r.verification.expect("verification");
+            assert_eq!(check.failed, 0);
+            // Converged solves match to the solver's accuracy; one stopped by the iteration
+            // limit and accepted by the §1.9 test (residuals < 5e-2) to that test's level.
+            let converged = matches!(
+                r.status,
+                sicnav_ipm::Status::Solved | sicnav_ipm::Status::SolvedToAcceptableLevel
+            );
+            let tol = if converged { 1e-3 } else { 5e-2 };
+            assert!(check.max_velocity_error < tol, "{index} {check:?} {r:?}");
+            // 248 CVG variables + 3 updates × (15 + 6) (joint) + 12 near slacks.
+            assert!(r.size[0] > 248, "{:?}", r.size);
+        }
+        assert!(accepted >= 2, "{accepted}/3 first steps accepted");
+    }
+}
+
+/// A predictor that returns a fixed number of steps (deterministic constant velocity).
+struct Steps(usize);
+
+impl Predictor for Steps {
+    fn predict(&mut self, history: &History) -> Result<Samples, WeightsError> {
+        ConstantVelocity::new(self.0).predict(history)
+    }
+}
+
+/// A user-supplied predictor drives the sample model; one with too short a horizon or the
+/// wrong number of humans is reported (the planner falls back, never panics).
+#[test]
+fn custom_predictors_are_used_and_checked() {
+    let obs = first_observation(1);
+    let config = slow(MpcConfig::sicnav_jmid());
+    let mut good =
+        MpcPlanner::with_predictor("jmid-cv", config.clone(), Box::new(Steps(8))).expect("ok");
+    good.reset(&obs);
+    good.plan(&obs);
+    assert_eq!(good.last_report().decision, Decision::Mpc);
+    // One deterministic sample: the KDE keeps it with weight 1.
+    let mut short =
+        MpcPlanner::with_predictor("jmid-short", config.clone(), Box::new(Steps(2))).expect("ok");
+    short.reset(&obs);
+    let a = short.plan(&obs);
+    assert!(a.v.is_finite());
+    assert_ne!(short.last_report().decision, Decision::Mpc);
+    assert!(
+        MpcPlanner::with_predictor("cvg", MpcConfig::sicnav_cvg(), Box::new(Steps(8))).is_err()
+    );
+}
+
+#[test]
+fn sample_planners_reach_the_goal_in_the_corridor() {
+    let scenario = ScenarioConfig::reference();
+    for (name, config) in [
+        ("sicnav-jmid", MpcConfig::sicnav_jmid()),
+        ("sicnav-np", MpcConfig::sicnav_np()),
+    ] {
+        let mut config = config;
+        config.time_budget = std::time::Duration::from_millis(300);
+        let mut successes = 0;
+        for seed in 0..2u64 {
+            let mut p = MpcPlanner::new(name, config.clone()).expect("config");
+            let e = run_episode(&scenario, seed, &mut p as &mut dyn Planner).expect("run");
+            successes += usize::from(e.metrics.success && e.metrics.collision_steps == 0);
+        }
+        assert_eq!(
+            successes, 2,
+            "{name}: {successes}/2 collision-free successes"
+        );
+    }
+}
+
+/// Two episodes with one planner give the actions of two new planners: `reset` forgets the
+/// plan, the history, the solver state and re-seeds the built-in predictor. The budget is
+/// generous so that no solve is cut by the clock.
+#[test]
+fn a_reset_planner_plans_as_a_new_one() {
+    let scenario = ScenarioConfig::reference();
+    let config = slow(MpcConfig::sicnav_jmid());
+    let mut reused = MpcPlanner::new("jmid", config.clone()).expect("config");
+    for seed in [4u64, 5] {
+        let a = run_episode(&scenario, seed, &mut reused as &mut dyn Planner).expect("run");
+        let mut fresh = MpcPlanner::new("jmid", config.clone()).expect("config");
+        let b = run_episode(&scenario, seed, &mut fresh as &mut dyn Planner).expect("run");
+        assert_eq!(a.metrics.steps, b.metrics.steps, "seed {seed}");
+        assert_eq!(
+            a.metrics.path_length_m, b.metrics.path_length_m,
+            "seed {seed}"
+        );
+    }
+}
