@@ -349,3 +349,43 @@ fn preset_parameter_counts() {
     let compact = DiffusionModel::new(ModelConfig::preset("compact").unwrap(), ModelKind::Imid, 0);
     assert_eq!(compact.unwrap().parameter_count(), 28_160);
 }
+
+#[test]
+fn planner_histories_give_the_scene_samples() {
+    use sicnav_weights::History;
+    let make = || {
+        let model = DiffusionModel::new(tiny(0.0), ModelKind::Jmid, 5).unwrap();
+        DiffusionPredictor::new(model, 4, Sampler::Ddim { steps: 2, eta: 0.0 }, 9).unwrap()
+    };
+    let h = histories();
+    let hist = History::new(h.clone(), 0.4, 12.0).unwrap();
+    let a = make().predict_history(&hist, false).unwrap();
+    let b = make()
+        .predict(&scene_from_positions(&h, 30).unwrap())
+        .unwrap();
+    assert_eq!(
+        (a.n_samples(), a.n_humans(), a.n_steps()),
+        (4, 3, FUTURE_STEPS)
+    );
+    for k in 0..4 {
+        for i in 0..3 {
+            assert_eq!(a.position(k, i, 0), b.position(k, i, 0));
+        }
+    }
+    assert!((a.first_time() - 12.4).abs() < 1e-12);
+    // The robot as an extra agent conditions the humans' joint samples.
+    let robot: Vec<[f64; 2]> = (0..8).map(|k| [0.5 + 0.2 * k as f64, 0.5]).collect();
+    let with_robot = History::new(h.clone(), 0.4, 12.0)
+        .unwrap()
+        .with_robot(robot)
+        .unwrap();
+    let c = make().predict_history(&with_robot, true).unwrap();
+    assert_eq!(c.n_humans(), 3);
+    assert_ne!(c.position(0, 0, 5), a.position(0, 0, 5));
+    // The model's step is 0.4 s.
+    let fast = History::new(h, 0.25, 1.0).unwrap();
+    assert!(matches!(
+        make().predict_history(&fast, false),
+        Err(JmidError::InvalidParameter { .. })
+    ));
+}

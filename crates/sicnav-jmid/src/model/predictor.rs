@@ -10,7 +10,7 @@ use std::path::Path;
 
 use rand::rngs::StdRng;
 use rand::SeedableRng;
-use sicnav_weights::{SampleShape, Samples, Timing, WeightForm};
+use sicnav_weights::{History, SampleShape, Samples, Timing, WeightForm};
 
 use crate::derivative::Derivative;
 use crate::error::JmidError;
@@ -88,6 +88,21 @@ impl TrajectoryPredictor for DiffusionPredictor {
     }
 
     fn predict(&mut self, scene: &SceneInput) -> Result<Samples, JmidError> {
+        let h = scene.n_agents();
+        let pos = self.sample_positions(scene)?;
+        Ok(Samples::new(
+            SampleShape::new(self.samples, h, FUTURE_STEPS),
+            pos,
+            WeightForm::Joint,
+            None,
+            Timing::after(scene.time(), scene.dt),
+        )?)
+    }
+}
+
+impl DiffusionPredictor {
+    /// Positions `(S, H, 12)` (m, sample-major) of the scene's agents.
+    fn sample_positions(&mut self, scene: &SceneInput) -> Result<Vec<[f64; 2]>, JmidError> {
         if scene.agents.is_empty() {
             return Err(JmidError::NoAgents {
                 what: format!("scene {} step {}", scene.recording, scene.step),
@@ -123,12 +138,45 @@ impl TrajectoryPredictor for DiffusionPredictor {
                 }
             }
         }
-        Ok(Samples::new(
-            SampleShape::new(self.samples, h, FUTURE_STEPS),
-            pos,
+        Ok(pos)
+    }
+
+    /// The planner's entry point: S joint samples of the 12 future positions (m) of the H
+    /// humans of `history` (positions spaced Δt = 0.4 s, the model's step; states by
+    /// backward differences, neighbours among the humans). With `robot_as_agent` and a
+    /// robot history present, the robot joins the scene as one more agent (it conditions
+    /// the humans' samples; its own samples are dropped).
+    ///
+    /// # Errors
+    /// [`JmidError::InvalidParameter`] (history spacing other than 0.4 s), and those of
+    /// [`scene_from_positions`] and sampling.
+    pub fn predict_history(
+        &mut self,
+        history: &History,
+        robot_as_agent: bool,
+    ) -> Result<Samples, JmidError> {
+        if (history.dt() - DT).abs() > 1e-9 {
+            return Err(JmidError::InvalidParameter {
+                name: "history dt (s; the model is trained at 0.4 s)",
+                value: history.dt(),
+            });
+        }
+        let humans = history.humans().len();
+        let mut rows: Vec<Vec<[f64; 2]>> = history.humans().to_vec();
+        if robot_as_agent {
+            if let Some(r) = history.robot() {
+                rows.push(r.to_vec());
+            }
+        }
+        let scene = scene_from_positions(&rows, 0)?;
+        let pos = self.sample_positions(&scene)?;
+        let all = rows.len();
+        let shape = SampleShape::new(self.samples, humans, FUTURE_STEPS);
+        Ok(Samples::from_fn(
+            shape,
             WeightForm::Joint,
-            None,
-            Timing::after(scene.time(), scene.dt),
+            Timing::after(history.time(), DT),
+            |k, i, t| pos[(k * all + i) * FUTURE_STEPS + t],
         )?)
     }
 }
