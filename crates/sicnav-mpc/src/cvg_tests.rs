@@ -6,19 +6,8 @@ use sicnav_ipm::{check_derivatives, Nlp, NlpCallbacks};
 
 use crate::config::MpcConfig;
 use crate::problem::{MpcData, MpcProblem};
+use crate::test_support::{random_point, smooth_around, Rng};
 use crate::warm_start::roll_out_humans;
-
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
-    }
-}
 
 fn data(n: usize, rng: &mut Rng) -> MpcData {
     let states: Vec<[f64; 4]> = (0..3)
@@ -49,67 +38,27 @@ fn data(n: usize, rng: &mut Rng) -> MpcData {
     }
 }
 
-/// A random point: robot variables in ±0.6, human positions in the corridor, velocities
-/// ≤ 1.5 m/s, ξ, ξ2, λ in (0, 1).
-fn point(p: &MpcProblem, rng: &mut Rng) -> Vec<f64> {
-    let l = p.layout();
-    let mut z: Vec<f64> = (0..p.num_vars()).map(|_| rng.uniform(-0.6, 0.6)).collect();
-    for k in 0..l.horizon {
-        let s = l.state_after(k);
-        let a: f64 = rng.uniform(0.0, std::f64::consts::TAU);
-        z[s + 2] = a.sin();
-        z[s + 3] = a.cos();
-        for i in 0..l.humans {
-            let h = l.human(k, i);
-            z[h] = rng.uniform(-0.7, 0.7);
-            z[h + 1] = rng.uniform(-2.5, 2.5);
-            z[h + 2] = rng.uniform(-1.0, 1.0);
-            z[h + 3] = rng.uniform(-1.0, 1.0);
-            for v in &mut z[h + 4..h + 6 + l.lambdas()] {
-                *v = rng.uniform(0.05, 1.0);
-            }
-        }
-    }
-    z
-}
-
-/// Whether every lower-level row is smooth within ±δ along every local input: the central
-/// second difference matches the analytic diagonal Hessian and the first difference the
-/// Jacobian (a branch switch inside the interval breaks one of them).
+/// Whether every lower-level row is smooth around `z` (no branch switch within ±δ).
 fn away_from_branches(p: &MpcProblem, z: &[f64]) -> bool {
-    let delta = 1e-4;
     let kp = *p.kkt_params();
-    let mut scratch = crate::kkt::GroupScratch::default();
-    for (group, inputs) in p.groups() {
-        let zl = p.group_local(inputs, z);
-        let (nr, len) = (group.shape.rows(), group.shape.len());
-        let mut f0 = vec![0.0; nr];
-        group.values(&zl, &kp, &mut f0);
-        group.jacobian(&zl, &kp, &mut scratch);
-        let jac = scratch.jac.clone();
-        for c in 0..len {
-            let (mut a, mut b) = (zl.clone(), zl.clone());
-            a[c] += delta;
-            b[c] -= delta;
-            let (mut fa, mut fb) = (vec![0.0; nr], vec![0.0; nr]);
-            group.values(&a, &kp, &mut fa);
-            group.values(&b, &kp, &mut fb);
-            for r in 0..nr {
-                let mut mu = vec![0.0; nr];
-                mu[r] = 1.0;
-                group.hessian(&zl, &kp, &mu, &mut scratch);
-                let d1 = (fa[r] - fb[r]) / (2.0 * delta);
-                let d2 = (fa[r] + fb[r] - 2.0 * f0[r]) / (delta * delta);
-                let scale = 1.0 + jac[r * len + c].abs() + scratch.hess[c * len + c].abs();
-                if (d1 - jac[r * len + c]).abs() > 1e-5 * scale
-                    || (d2 - scratch.hess[c * len + c]).abs() > 1e-2 * scale
-                {
-                    return false;
-                }
-            }
-        }
-    }
-    true
+    p.groups().iter().all(|(group, inputs)| {
+        let scratch = std::cell::RefCell::new(crate::kkt::GroupScratch::default());
+        smooth_around(
+            &p.group_local(inputs, z),
+            group.shape.rows(),
+            |zl, out| group.values(zl, &kp, out),
+            |zl| {
+                let mut s = scratch.borrow_mut();
+                group.jacobian(zl, &kp, &mut s);
+                s.jac.clone()
+            },
+            |zl, mu| {
+                let mut s = scratch.borrow_mut();
+                group.hessian(zl, &kp, mu, &mut s);
+                s.hess.clone()
+            },
+        )
+    })
 }
 
 #[test]
@@ -125,7 +74,7 @@ fn derivatives_of_the_sicnav_cvg_transcription_match_finite_differences() {
         while checked < 6 && tries < 200 {
             tries += 1;
             let p = MpcProblem::new(&config, data(horizon, &mut rng));
-            let z = point(&p, &mut rng);
+            let z = random_point(&p, &mut rng);
             if !away_from_branches(&p, &z) {
                 continue;
             }
@@ -165,7 +114,7 @@ fn warm_start_satisfies_the_kkt_rows() {
     let mut rng = Rng(5);
     for _ in 0..10 {
         let p = MpcProblem::new(&config, data(4, &mut rng));
-        let mut z = point(&p, &mut rng);
+        let mut z = random_point(&p, &mut rng);
         let l = p.layout();
         // A consistent robot trajectory: standing still at the initial state.
         for k in 0..l.horizon {

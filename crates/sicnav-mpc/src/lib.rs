@@ -32,6 +32,8 @@ mod sample_rows;
 #[cfg(test)]
 mod sample_tests;
 mod static_line;
+#[cfg(test)]
+mod test_support;
 mod verify;
 mod warm_start;
 

@@ -764,49 +764,29 @@ impl MpcProblem {
             let first = self
                 .layout
                 .kkt_row(g / self.layout.humans, g % self.layout.humans);
-            let mut js = Vec::new();
-            for (r, support) in group.supports().into_iter().enumerate() {
-                for c in support {
-                    if let Slot::Var(j) = inputs[c] {
-                        js.push((r, c, jr.len()));
-                        jr.push(first + r);
-                        jc.push(j);
-                    }
-                }
-            }
+            let (js, hs) = dense_block_structure(
+                first,
+                inputs,
+                group.supports(),
+                group.hessian_pattern(),
+                (&mut jr, &mut jc),
+                &mut hess,
+            );
             group_jac.push(js);
-            let mut hs = Vec::new();
-            for (i, j) in group.hessian_pattern() {
-                if let (Slot::Var(a), Slot::Var(b)) = (inputs[i], inputs[j]) {
-                    let key = (a.max(b), a.min(b));
-                    hess.entry(key).or_insert(0);
-                    hs.push((i, j, key));
-                }
-            }
             group_pending.push(hs);
         }
         let mut block_jac = Vec::with_capacity(self.blocks.len());
         let mut block_pending = Vec::with_capacity(self.blocks.len());
         for (block, inputs, first) in &self.blocks {
-            let mut js = Vec::new();
-            for (r, support) in block.supports().into_iter().enumerate() {
-                for c in support {
-                    if let Slot::Var(j) = inputs[c] {
-                        js.push((r, c, jr.len()));
-                        jr.push(first + r);
-                        jc.push(j);
-                    }
-                }
-            }
+            let (js, hs) = dense_block_structure(
+                *first,
+                inputs,
+                block.supports(),
+                block.hessian_pattern(),
+                (&mut jr, &mut jc),
+                &mut hess,
+            );
             block_jac.push(js);
-            let mut hs = Vec::new();
-            for (i, j) in block.hessian_pattern() {
-                if let (Slot::Var(a), Slot::Var(b)) = (inputs[i], inputs[j]) {
-                    let key = (a.max(b), a.min(b));
-                    hess.entry(key).or_insert(0);
-                    hs.push((i, j, key));
-                }
-            }
             block_pending.push(hs);
         }
         for &(v, _, _) in &self.quad {
@@ -826,22 +806,18 @@ impl MpcProblem {
             })
             .collect();
         self.quad_slots = self.quad.iter().map(|&(v, _, _)| hess[&(v, v)]).collect();
-        self.group_hess = group_pending
-            .into_iter()
-            .map(|hs| {
-                hs.into_iter()
-                    .map(|(i, j, key)| (i, j, hess[&key]))
-                    .collect()
-            })
-            .collect();
-        self.block_hess = block_pending
-            .into_iter()
-            .map(|hs| {
-                hs.into_iter()
-                    .map(|(i, j, key)| (i, j, hess[&key]))
-                    .collect()
-            })
-            .collect();
+        let resolve = |pending: Vec<PendingHessian>| -> Vec<Vec<(usize, usize, usize)>> {
+            pending
+                .into_iter()
+                .map(|hs| {
+                    hs.into_iter()
+                        .map(|(i, j, key)| (i, j, hess[&key]))
+                        .collect()
+                })
+                .collect()
+        };
+        self.group_hess = resolve(group_pending);
+        self.block_hess = resolve(block_pending);
         self.block_jac = block_jac;
         self.group_jac = group_jac;
         self.jac_rows = jr;
@@ -910,6 +886,42 @@ impl MpcProblem {
             })
             .collect()
     }
+}
+
+/// Hessian entries of one block before slot numbering: `(local i, local j, (row, col))`.
+type PendingHessian = Vec<(usize, usize, (usize, usize))>;
+
+/// Jacobian and Hessian structure of a dense block of rows starting at row `first`: appends
+/// the Jacobian entries of its variable inputs to `(rows, cols)` and returns their
+/// `(local row, local input, slot)`; registers its Hessian entries in `hess` and returns them
+/// by position (numbered once every block is known).
+fn dense_block_structure(
+    first: usize,
+    inputs: &[Slot],
+    supports: Vec<Vec<usize>>,
+    pattern: Vec<(usize, usize)>,
+    (rows, cols): (&mut Vec<usize>, &mut Vec<usize>),
+    hess: &mut BTreeMap<(usize, usize), usize>,
+) -> (Vec<(usize, usize, usize)>, PendingHessian) {
+    let mut js = Vec::new();
+    for (r, support) in supports.into_iter().enumerate() {
+        for c in support {
+            if let Slot::Var(j) = inputs[c] {
+                js.push((r, c, rows.len()));
+                rows.push(first + r);
+                cols.push(j);
+            }
+        }
+    }
+    let mut hs = Vec::new();
+    for (i, j) in pattern {
+        if let (Slot::Var(a), Slot::Var(b)) = (inputs[i], inputs[j]) {
+            let key = (a.max(b), a.min(b));
+            hess.entry(key).or_insert(0);
+            hs.push((i, j, key));
+        }
+    }
+    (js, hs)
 }
 
 impl NlpCallbacks for MpcProblem {

@@ -9,19 +9,8 @@ use sicnav_weights::{SampleShape, Samples, Timing, UpdateConfig, WeightForm};
 use crate::config::MpcConfig;
 use crate::problem::{MpcData, MpcProblem, SampleGoals};
 use crate::sample_rows::{SampleBlock, UpdateBlock};
+use crate::test_support::{random_point, smooth_around, Rng};
 use crate::warm_start::roll_out_humans;
-
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
-    }
-}
 
 const S: usize = 15;
 const H: usize = 3;
@@ -99,23 +88,7 @@ fn problem_and_point(
     let mut d = data(config, form, rng);
     let mut p = MpcProblem::new(config, d.clone());
     let l = p.layout();
-    let mut z: Vec<f64> = (0..p.num_vars()).map(|_| rng.uniform(-0.6, 0.6)).collect();
-    for k in 0..l.horizon {
-        let s = l.state_after(k);
-        let a: f64 = rng.uniform(0.0, std::f64::consts::TAU);
-        z[s + 2] = a.sin();
-        z[s + 3] = a.cos();
-        for i in 0..l.humans {
-            let h = l.human(k, i);
-            z[h] = rng.uniform(-0.7, 0.7);
-            z[h + 1] = rng.uniform(-2.5, 2.5);
-            z[h + 2] = rng.uniform(-1.0, 1.0);
-            z[h + 3] = rng.uniform(-1.0, 1.0);
-            for v in &mut z[h + 4..h + 6 + l.lambdas()] {
-                *v = rng.uniform(0.05, 1.0);
-            }
-        }
-    }
+    let mut z = random_point(&p, rng);
     for m in 1..l.horizon {
         for set in 0..l.weight_sets() {
             for q in 0..l.samples {
@@ -140,40 +113,25 @@ fn problem_and_point(
     (p, z)
 }
 
-/// Every block's first differences match its Jacobian and second differences its Hessian
-/// diagonal within ±δ (no branch switch nearby), as in the CVG tests.
+/// Whether every sample block is smooth around `z` (no branch switch within ±δ).
 fn blocks_away_from_branches(p: &MpcProblem, z: &[f64]) -> bool {
-    let delta = 1e-4;
-    let (mut jac, mut hess) = (Vec::new(), Vec::new());
-    for (block, inputs, _) in p.sample_blocks() {
-        let zl = p.group_local(inputs, z);
-        let (nr, len) = (block.rows(), block.len());
-        let mut f0 = vec![0.0; nr];
-        block.values(&zl, &mut f0);
-        block.jacobian(&zl, &mut jac);
-        for c in 0..len {
-            let (mut a, mut b) = (zl.clone(), zl.clone());
-            a[c] += delta;
-            b[c] -= delta;
-            let (mut fa, mut fb) = (vec![0.0; nr], vec![0.0; nr]);
-            block.values(&a, &mut fa);
-            block.values(&b, &mut fb);
-            for r in 0..nr {
-                let mut mu = vec![0.0; nr];
-                mu[r] = 1.0;
-                block.hessian(&zl, &mu, &mut hess);
-                let d1 = (fa[r] - fb[r]) / (2.0 * delta);
-                let d2 = (fa[r] + fb[r] - 2.0 * f0[r]) / (delta * delta);
-                let scale = 1.0 + jac[r * len + c].abs() + hess[c * len + c].abs();
-                if (d1 - jac[r * len + c]).abs() > 1e-5 * scale
-                    || (d2 - hess[c * len + c]).abs() > 1e-2 * scale
-                {
-                    return false;
-                }
-            }
-        }
-    }
-    true
+    p.sample_blocks().iter().all(|(block, inputs, _)| {
+        smooth_around(
+            &p.group_local(inputs, z),
+            block.rows(),
+            |zl, out| block.values(zl, out),
+            |zl| {
+                let mut j = Vec::new();
+                block.jacobian(zl, &mut j);
+                j
+            },
+            |zl, mu| {
+                let mut h = Vec::new();
+                block.hessian(zl, mu, &mut h);
+                h
+            },
+        )
+    })
 }
 
 #[test]
