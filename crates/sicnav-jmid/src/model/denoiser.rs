@@ -98,7 +98,7 @@ impl Denoiser {
     ) -> candle_core::Result<Tensor> {
         let (b, a, t, _) = x.dims4()?;
         let e = e.unsqueeze(2)?;
-        let c_in = self.input.condition(&e)?;
+        let c_in = self.input.condition(&e, t)?;
         let h = self.input.forward(x, &c_in)?.broadcast_add(&self.pe)?;
         let h = maybe_drop(h, drop.as_deref_mut())?;
         let (mut h, key_mask) = match self.kind {
@@ -121,7 +121,7 @@ impl Denoiser {
         }
         let mut h = h.reshape((b, a, t, self.d))?;
         for csl in &self.head {
-            h = csl.forward(&h, &csl.condition(&e)?)?;
+            h = csl.forward(&h, &csl.condition(&e, t)?)?;
         }
         Ok(h)
     }

@@ -167,14 +167,22 @@ impl ConcatSquashLinear {
         })
     }
 
-    /// Gate and shift for conditioning vectors `e` of shape `(…, ctx)`.
+    /// Gate and shift for conditioning vectors `e` of shape `(B or 1, A, 1, ctx)`, expanded
+    /// to `(B or 1, A, steps, out)` and made contiguous: multiplying them into
+    /// `(B, A, steps, out)` then broadcasts over the leading dimension only, which candle
+    /// does without per-element index arithmetic (a broadcast over the steps in the middle
+    /// took most of the sampling time).
     ///
     /// # Errors
     /// candle errors.
-    pub fn condition(&self, e: &Tensor) -> candle_core::Result<Condition> {
+    pub fn condition(&self, e: &Tensor, steps: usize) -> candle_core::Result<Condition> {
+        let expand = |t: Tensor| -> candle_core::Result<Tensor> {
+            let (b, a, _, o) = t.dims4()?;
+            t.broadcast_as((b, a, steps, o))?.contiguous()
+        };
         Ok(Condition {
-            gate: candle_nn::ops::sigmoid(&self.gate.forward(e)?)?,
-            shift: self.shift.forward(e)?,
+            gate: expand(candle_nn::ops::sigmoid(&self.gate.forward(e)?)?)?,
+            shift: expand(self.shift.forward(e)?)?,
         })
     }
 
