@@ -1,9 +1,12 @@
 //! MPC-CVMM: exact derivatives of the transcription, and closed-loop behaviour on the
 //! reference corridor.
 
+mod common;
+use common::first_observation;
+
 use sicnav_ipm::{check_derivatives, Nlp, NlpCallbacks};
 use sicnav_mpc::{Decision, MpcConfig, MpcData, MpcPlanner, MpcProblem};
-use sicnav_sim::{run_episode, Observation, Planner, ScenarioConfig};
+use sicnav_sim::{run_episode, Planner, ScenarioConfig};
 
 fn data(n: usize) -> MpcData {
     MpcData {
@@ -89,30 +92,9 @@ fn mpc_cvmm_reaches_the_goal_in_the_corridor() {
     );
 }
 
-/// Records the first observation of an episode and stands still.
-struct Capture(Option<Observation>);
-
-impl Planner for Capture {
-    fn name(&self) -> &str {
-        "capture"
-    }
-    fn reset(&mut self, first: &Observation) {
-        self.0 = Some(first.clone());
-    }
-    fn plan(&mut self, _o: &Observation) -> sicnav_sim::Action {
-        sicnav_sim::Action { v: 0.0, omega: 0.0 }
-    }
-}
-
-fn first_observation() -> Observation {
-    let mut c = Capture(None);
-    run_episode(&ScenarioConfig::reference(), 0, &mut c).unwrap();
-    c.0.unwrap()
-}
-
 #[test]
 fn first_step_is_planned_by_the_mpc() {
-    let obs = first_observation();
+    let obs = first_observation(0);
     let mut planner = MpcPlanner::mpc_cvmm();
     planner.reset(&obs);
     let a = planner.plan(&obs);
@@ -125,7 +107,7 @@ fn first_step_is_planned_by_the_mpc() {
 #[test]
 fn bad_observation_gives_a_finite_action() {
     let mut planner = MpcPlanner::mpc_cvmm();
-    let mut obs = first_observation();
+    let mut obs = first_observation(0);
     obs.robot.position.x = f64::NAN;
     let a = planner.plan(&obs);
     assert!(a.v.is_finite() && a.omega.is_finite());

@@ -1,31 +1,13 @@
 //! SICNav-CVG (bilevel ORCA-KKT human model): planner registration, the first step with the
 //! independent lower-level verification, and closed-loop behaviour on the reference corridor.
 
+mod common;
+use common::first_observation;
+
 use sicnav_mpc::{
     planner, verify_lower_level, Decision, MpcConfig, MpcPlanner, MpcProblem, PLANNER_NAMES,
 };
-use sicnav_sim::{run_episode, Observation, Planner, ScenarioConfig};
-
-/// Records the first observation of an episode and stands still.
-struct Capture(Option<Observation>);
-
-impl Planner for Capture {
-    fn name(&self) -> &str {
-        "capture"
-    }
-    fn reset(&mut self, first: &Observation) {
-        self.0 = Some(first.clone());
-    }
-    fn plan(&mut self, _o: &Observation) -> sicnav_sim::Action {
-        sicnav_sim::Action { v: 0.0, omega: 0.0 }
-    }
-}
-
-fn first_observation(index: u64) -> Observation {
-    let mut c = Capture(None);
-    run_episode(&ScenarioConfig::reference(), index, &mut c).expect("episode");
-    c.0.expect("observation")
-}
+use sicnav_sim::{run_episode, Planner, ScenarioConfig};
 
 #[test]
 fn sicnav_cvg_is_a_named_planner() {

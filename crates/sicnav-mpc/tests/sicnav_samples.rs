@@ -2,30 +2,12 @@
 //! a first step checked by the independent lower-level verification, a custom predictor,
 //! typed prediction errors, closed-loop runs, and that a reset planner plans as a new one.
 
+mod common;
+use common::first_observation;
+
 use sicnav_mpc::{planner, Decision, MpcConfig, MpcPlanner, PLANNER_NAMES};
-use sicnav_sim::{run_episode, Action, Observation, Planner, ScenarioConfig};
+use sicnav_sim::{run_episode, Planner, ScenarioConfig};
 use sicnav_weights::{ConstantVelocity, History, Predictor, Samples, WeightsError};
-
-/// Records the first observation of an episode and stands still.
-struct Capture(Option<Observation>);
-
-impl Planner for Capture {
-    fn name(&self) -> &str {
-        "capture"
-    }
-    fn reset(&mut self, first: &Observation) {
-        self.0 = Some(first.clone());
-    }
-    fn plan(&mut self, _o: &Observation) -> Action {
-        Action { v: 0.0, omega: 0.0 }
-    }
-}
-
-fn first_observation(index: u64) -> Observation {
-    let mut c = Capture(None);
-    run_episode(&ScenarioConfig::reference(), index, &mut c).expect("episode");
-    c.0.expect("observation")
-}
 
 fn slow(mut config: MpcConfig) -> MpcConfig {
     // Generous budget: the test profile is slower than release.
