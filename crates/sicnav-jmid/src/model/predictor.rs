@@ -81,7 +81,7 @@ impl TrajectoryPredictor for DiffusionPredictor {
     fn name(&self) -> String {
         let s = match self.sampler {
             Sampler::Ddpm => "ddpm".to_string(),
-            Sampler::Ddim { steps, eta } if eta == 0.0 => format!("ddim{steps}"),
+            Sampler::Ddim { steps, eta: 0.0 } => format!("ddim{steps}"),
             Sampler::Ddim { steps, eta } => format!("ddim{steps}-eta{eta}"),
         };
         format!("{}-{s}", self.model.kind)
