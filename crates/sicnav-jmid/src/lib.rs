@@ -1,6 +1,6 @@
-//! JMID / iMID trajectory prediction for SICNav-Diffusion, first layer: ETH/UCY data,
-//! metrics, the predictor trait, constant-velocity baselines and the leave-one-scene-out
-//! evaluation (the diffusion models come later). Conventions follow MID (Gu et al.,
+//! JMID / iMID trajectory prediction for SICNav-Diffusion: ETH/UCY data, metrics, the
+//! predictor trait, constant-velocity baselines, the leave-one-scene-out evaluation, and the
+//! candle diffusion models with their training. Conventions follow MID (Gu et al.,
 //! CVPR 2022) and Trajectron++ as described in `shared/specs/jmid-predictor.md`.
 //!
 //! * Data: [`parse`] reads `frame ped_id x y` files with file/line errors; a
@@ -13,6 +13,9 @@
 //! * Joint evaluation: [`EvalScene`]s (one per frame, agents present over the whole
 //!   20-step window), [`metrics`] (minADE/minFDE, SADE/SFDE), [`TrajectoryPredictor`],
 //!   [`cv`] baselines and [`evaluate_split`].
+//! * Diffusion models: [`model`] (encoder, transformer denoiser, DDPM / DDIM, seeded
+//!   initialisation and noise, checkpoints, [`DiffusionPredictor`]) and [`train`] (training
+//!   scenes, the resumable loop).
 //!
 //! Units: m, s, m/s, m/s². Step Δt = 0.4 s.
 
