@@ -158,6 +158,29 @@ fn train_then_eval_from_the_command_line() {
     assert_eq!(log.lines().count(), 3, "{log}");
     let second = train(&["--resume", "--max-batches", "1"]);
     assert!(second.contains("start at epoch 0 batch 2"), "{second}");
+    // Resuming with other options is refused (the continuation would not be exact).
+    let out = Command::new(exe)
+        .args([
+            "train", "--split", "zara1", "--model", "imid", "--seed", "2", "--resume",
+        ])
+        .args([
+            "--epochs",
+            "1",
+            "--batch-agents",
+            "2048",
+            "--max-agents",
+            "32",
+        ])
+        .arg("--config")
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&dir)
+        .arg("--data")
+        .arg(&data)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("train.json"));
     let ckpt = dir.join("checkpoint.safetensors");
     let json = dir.join("eval.json");
     let out = Command::new(exe)

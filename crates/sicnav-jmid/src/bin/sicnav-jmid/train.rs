@@ -77,6 +77,30 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> JmidError + '_ {
     }
 }
 
+/// Writes the run's options to `path`, or, when resuming, checks that they equal the
+/// stored ones (an exact continuation needs the same epochs, batches, rates and seed).
+fn check_options(path: &Path, options: &TrainOptions, resume: bool) -> Result<(), JmidError> {
+    if resume && path.is_file() {
+        let text = std::fs::read_to_string(path).map_err(io(path))?;
+        let stored: TrainOptions = serde_json::from_str(&text).map_err(|e| JmidError::Config {
+            source_name: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        if &stored != options {
+            return Err(JmidError::Config {
+                source_name: path.display().to_string(),
+                message: format!("the run was started with {stored:?}, --resume got {options:?}"),
+            });
+        }
+        return Ok(());
+    }
+    let text = serde_json::to_string_pretty(options).map_err(|e| JmidError::Config {
+        source_name: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    std::fs::write(path, text + "\n").map_err(io(path))
+}
+
 /// Runs the command.
 pub fn run(a: &TrainArgs) -> Result<(), JmidError> {
     let kind = models::kind_of(a.model).ok_or_else(|| JmidError::Config {
@@ -96,6 +120,7 @@ pub fn run(a: &TrainArgs) -> Result<(), JmidError> {
         seed: a.seed,
     };
     std::fs::create_dir_all(&a.out).map_err(io(&a.out))?;
+    check_options(&a.out.join("train.json"), &options, a.resume)?;
     let protocol = Protocol::from(a.protocol);
     let recs = load_part(&a.data, a.split.into(), Part::Train, &protocol)?;
     let scenes = training_scenes(&recs)?;
