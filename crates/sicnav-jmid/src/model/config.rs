@@ -123,7 +123,7 @@ impl ModelConfig {
         if self.head_dims.contains(&0) {
             return bad("head_dims entries must be positive".into());
         }
-        if self.d_model % self.heads != 0 {
+        if !self.d_model.is_multiple_of(self.heads) {
             return bad(format!(
                 "d_model {} is not a multiple of heads {}",
                 self.d_model, self.heads

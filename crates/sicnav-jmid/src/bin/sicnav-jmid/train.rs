@@ -178,7 +178,7 @@ pub fn run(a: &TrainArgs) -> Result<(), JmidError> {
             start.elapsed().as_secs_f64()
         )
         .map_err(io(&log_path))?;
-        if info.progress.global % every == 0 || info.progress.batch == 0 {
+        if info.progress.global.is_multiple_of(every) || info.progress.batch == 0 {
             t.save(&ckpt)?;
         }
         Ok(true)
