@@ -21,11 +21,12 @@
 //!
 //! # Sample-based goals (SICNav-JMID / iMID, §1.8, §4.2)
 //! With prediction samples ([`MpcData::samples`]) the goals of stages `k ≥ 1` are variables:
-//! after the stage blocks come, per update `m = 1..N−1`, the log-weights `logw_m` of every
-//! sample set (one set of `S` for joint samples, `H` sets for individual ones) and the goals
-//! `g_{i,m}` (2 per human) ([`crate::sample_rows::UpdateBlock`]), then the slacks of the "stay
-//! near the predictions" rows of every stage and human ([`crate::sample_rows::NearBlock`]).
-//! Their rows follow the lower-level rows: the updates (`S` weight rows and 2 goal rows per
+//! after the stage blocks come, per update `m = 1..N−1`, the log-weights `logw_m` and the
+//! log-normaliser `L_m` of every sample set (one set of `S` for joint samples, `H` sets for
+//! individual ones) and the goals `g_{i,m}` (2 per human)
+//! ([`crate::sample_rows::UpdateBlock`]), then the slacks of the "stay near the predictions"
+//! rows of every stage and human ([`crate::sample_rows::NearBlock`]). Their rows follow the
+//! lower-level rows: the updates (`S` weight rows, one normalisation row and 2 goal rows per
 //! human of each set, equalities), then the near rows (inequalities).
 //!
 //! # Cost (§1.6)
@@ -123,24 +124,30 @@ impl Layout {
             (_, true) => self.humans,
         }
     }
-    /// Variables of one weight-and-goal update (`sets·S + 2H`, 0 without samples).
+    /// Variables (and rows) of one weight-and-goal update: per set `S` log-weights and the
+    /// log-normaliser, then 2 goal components per human (`sets·(S + 1) + 2H`, 0 without
+    /// samples).
     pub fn update_vars(&self) -> usize {
         if self.samples == 0 {
             0
         } else {
-            self.weight_sets() * self.samples + 2 * self.humans
+            self.weight_sets() * (self.samples + 1) + 2 * self.humans
         }
     }
     fn stage_vars(&self) -> usize {
         self.horizon * self.block()
     }
-    /// Index of `logw_{m,q}` of sample set `set` (`m = 1..N−1`; `q = 0..S` follows).
+    /// Index of `logw_{m,q}` of sample set `set` (`m = 1..N−1`; `q = 0..S` follows, then the
+    /// set's log-normaliser `L_m = LSE(u)`).
     pub fn log_weights(&self, m: usize, set: usize) -> usize {
-        self.stage_vars() + (m - 1) * self.update_vars() + set * self.samples
+        self.stage_vars() + (m - 1) * self.update_vars() + set * (self.samples + 1)
     }
     /// Index of the goal `g_{i,m}` (`m = 1..N−1`; 2 components).
     pub fn goal(&self, m: usize, i: usize) -> usize {
-        self.stage_vars() + (m - 1) * self.update_vars() + self.weight_sets() * self.samples + 2 * i
+        self.stage_vars()
+            + (m - 1) * self.update_vars()
+            + self.weight_sets() * (self.samples + 1)
+            + 2 * i
     }
     /// Index of the slack of the "stay near the predictions" row of human `i` at stage `k`.
     pub fn near_slack(&self, k: usize, i: usize) -> usize {
@@ -582,6 +589,7 @@ impl MpcProblem {
                     };
                     inputs[b.new_weight(q)] = Slot::Var(l.log_weights(m, set) + q);
                 }
+                inputs[b.normaliser()] = Slot::Var(l.log_weights(m, set) + l.samples);
                 for (j, &h) in humans.iter().enumerate() {
                     for c in 0..2 {
                         inputs[b.position(j, c)] = Slot::Var(l.human(m - 1, h) + c);
@@ -622,7 +630,10 @@ impl MpcProblem {
                 continue;
             }
             let zl = self.group_local(inputs, z);
-            let (logw, goals) = b.apply(&zl);
+            let (logw, goals, lse) = b.apply(&zl);
+            if let Slot::Var(j) = inputs[b.normaliser()] {
+                z[j] = lse;
+            }
             for (s, w) in logw.into_iter().enumerate() {
                 if let Slot::Var(j) = inputs[b.new_weight(s)] {
                     z[j] = w;

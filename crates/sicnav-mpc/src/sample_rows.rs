@@ -3,26 +3,28 @@
 //! second derivatives.
 //!
 //! # Weight and goal update ([`UpdateBlock`], one per update `m = 1..N−1` and sample set)
-//! Local inputs `[logw (S) | p'_j (2 per human of the set) | logw' (S) | g'_j (2 per human)]`,
-//! where `logw` are the set's log-weights after update `m − 1` (the predictor's initial
+//! Local inputs `[logw (S) | p'_j (2 per human of the set) | logw' (S) | g'_j (2 per human) |
+//! L]`, where `logw` are the set's log-weights after update `m − 1` (the predictor's initial
 //! weights for `m = 1`, data), `p'_j = p_{j,m}` the humans' predicted positions after stage
-//! `m − 1`, and `logw', g'` the new variables. With the sample slices `ŝ(t)` = slice `m − 1`
-//! and `ŝ(t+1)` = slice `m` (§4.2):
+//! `m − 1`, and `logw'`, `g'` and the log-normaliser `L` the new variables. With the sample
+//! slices `ŝ(t)` = slice `m − 1` and `ŝ(t+1)` = slice `m` (§4.2):
 //!
 //! ```text
 //! d_q = (1/h)·Σ_j ‖ŝ_{q,j}(t) − p'_j‖²            (h humans in the set: H joint, 1 individual)
 //! ℓ_q = max(−κ d_q, ℓ_min),   u_q = [stateful]·logw_q + ℓ_q
-//! row s:          logw'_s − (u_s − LSE(u)) = 0                                     (eq. 5)
-//! row S + 2j + c: g'_{j,c} − Σ_s max(exp(logw'_s), ε)·ŝ_{s,j,c}(t+1) = 0            (eq. 6)
+//! row s:          logw'_s − u_s + L = 0                                              (eq. 5)
+//! row S:          Σ_s exp(logw'_s) − 1 = 0
+//! row S + 1 + 2j + c: g'_{j,c} − Σ_s max(exp(logw'_s), ε)·ŝ_{s,j,c}(t+1) = 0         (eq. 6)
 //! ```
 //!
-//! (`u_s − LSE(u)` equals the reference's two normalisations, `normalise(logw +
-//! normalise(ℓ))`, for any `logw`.) The kinks of `max` take the derivative of the active
-//! branch with CasADi's `fmax` tie rule, as [`sicnav_weights::update`] does.
-//!
-//! With `π = softmax(u)`, `J_u` the Jacobian of `u` and `M = Σ_s μ_s`, the Hessian of
-//! `Σ_s μ_s·row_s` is `M·J_uᵀ(diag π − ππᵀ)J_u − Σ_q (μ_q − M π_q)·∇²u_q`, where `∇²u_q =
-//! −(2κ/h)·a_q·I` on the positions (`a_q` = 1 on the data branch).
+//! The first two groups say `L = LSE(u)` and `logw' = u − LSE(u)`, the reference's two
+//! normalisations `normalise(logw + normalise(ℓ))` (equal for any `logw`), without the dense
+//! coupling of every weight to every other that eliminating `L` would give: each row's
+//! Hessian is diagonal (`(2κ/h)·a_q` on the positions of row q, `a_q` = 1 on the data branch;
+//! `exp(logw'_s)` on the weights of the normalisation and goal rows), and the block's
+//! Jacobian in `(logw', L)` is nonsingular (Schur complement `−Σ_s exp(logw'_s) = −1`). The
+//! kinks of `max` take the derivative of the active branch with CasADi's `fmax` tie rule, as
+//! [`sicnav_weights::update`] does.
 //!
 //! # Stay near the predictions ([`NearBlock`], one per stage `k` and human `i`, §1.7)
 //! Local inputs `[p_{i,k+1} (2) | slack]`, one row
@@ -47,18 +49,6 @@ pub(crate) struct UpdateBlock {
     pub(crate) config: UpdateConfig,
     /// The slice `ŝ(t)` compared with the positions (`m − 1` for update `m`).
     pub(crate) slice: usize,
-}
-
-/// Intermediate values of an update at one point.
-struct UpdateEval {
-    /// `u_q`.
-    u: Vec<f64>,
-    /// `softmax(u)`.
-    pi: Vec<f64>,
-    /// Data branch of `ℓ_q` active.
-    active: Vec<bool>,
-    /// `LSE(u)`.
-    lse: f64,
 }
 
 impl UpdateBlock {
@@ -89,26 +79,6 @@ impl UpdateBlock {
         }
     }
 
-    /// The update itself at local inputs `z` (only `logw` and `p'` are read): the new
-    /// log-weights `u − LSE(u)` and goals, which satisfy the block's rows.
-    pub(crate) fn apply(&self, z: &[f64]) -> (Vec<f64>, Vec<[f64; 2]>) {
-        let e = self.eval(z);
-        let logw: Vec<f64> = e.u.iter().map(|u| u - e.lse).collect();
-        let goals = (0..self.humans)
-            .map(|j| {
-                let mut g = [0.0; 2];
-                for (s, w) in logw.iter().enumerate() {
-                    let w = self.goal_weight(*w).0;
-                    let p = self.next[s * self.humans + j];
-                    g[0] += w * p[0];
-                    g[1] += w * p[1];
-                }
-                g
-            })
-            .collect();
-        (logw, goals)
-    }
-
     /// Local index of `logw_q`.
     pub(crate) fn prev(&self, q: usize) -> usize {
         q
@@ -125,13 +95,21 @@ impl UpdateBlock {
     pub(crate) fn goal(&self, j: usize, c: usize) -> usize {
         2 * self.samples + 2 * self.humans + 2 * j + c
     }
+    /// Local index of the log-normaliser `L`.
+    pub(crate) fn normaliser(&self) -> usize {
+        2 * self.samples + 4 * self.humans
+    }
     /// Number of local inputs.
     pub(crate) fn len(&self) -> usize {
-        2 * self.samples + 4 * self.humans
+        self.normaliser() + 1
     }
     /// Number of rows.
     pub(crate) fn rows(&self) -> usize {
-        self.samples + 2 * self.humans
+        self.samples + 1 + 2 * self.humans
+    }
+    /// Row of goal component `g'_{j,c}`.
+    fn goal_row(&self, j: usize, c: usize) -> usize {
+        self.samples + 1 + 2 * j + c
     }
 
     fn stateful(&self) -> f64 {
@@ -147,36 +125,52 @@ impl UpdateBlock {
         2.0 * self.config.likelihood_scale / self.humans.max(1) as f64
     }
 
-    fn eval(&self, z: &[f64]) -> UpdateEval {
-        let (s_n, h) = (self.samples, self.humans);
-        let kappa = self.config.likelihood_scale;
-        let st = self.stateful();
-        let mut u = Vec::with_capacity(s_n);
-        let mut active = Vec::with_capacity(s_n);
-        for q in 0..s_n {
-            let mut d = 0.0;
-            for j in 0..h {
-                let c = self.current[q * h + j];
-                let dx = z[self.position(j, 0)] - c[0];
-                let dy = z[self.position(j, 1)] - c[1];
-                d += dx * dx + dy * dy;
-            }
-            if h > 0 {
-                d /= h as f64;
-            }
-            let data = -kappa * d;
-            let (l, a) = match self.config.log_floor {
-                Some(f) if data < f => (f, false),
-                _ => (data, true),
-            };
-            u.push(st * z[self.prev(q)] + l);
-            active.push(a);
+    /// `ℓ_q` and whether its data branch is active.
+    fn log_likelihood(&self, z: &[f64], q: usize) -> (f64, bool) {
+        let h = self.humans;
+        let mut d = 0.0;
+        for j in 0..h {
+            let c = self.current[q * h + j];
+            let dx = z[self.position(j, 0)] - c[0];
+            let dy = z[self.position(j, 1)] - c[1];
+            d += dx * dx + dy * dy;
         }
+        if h > 0 {
+            d /= h as f64;
+        }
+        let data = -self.config.likelihood_scale * d;
+        match self.config.log_floor {
+            Some(f) if data < f => (f, false),
+            _ => (data, true),
+        }
+    }
+
+    /// `u_q = [stateful]·logw_q + ℓ_q` and whether `ℓ_q` is on its data branch.
+    fn u(&self, z: &[f64], q: usize) -> (f64, bool) {
+        let (l, a) = self.log_likelihood(z, q);
+        (self.stateful() * z[self.prev(q)] + l, a)
+    }
+
+    /// The update itself at local inputs `z` (only `logw` and `p'` are read): the new
+    /// log-weights `u − LSE(u)`, the goals and `L = LSE(u)`, which satisfy the block's rows.
+    pub(crate) fn apply(&self, z: &[f64]) -> (Vec<f64>, Vec<[f64; 2]>, f64) {
+        let u: Vec<f64> = (0..self.samples).map(|q| self.u(z, q).0).collect();
         let max = u.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let sum: f64 = u.iter().map(|v| (v - max).exp()).sum();
-        let lse = max + sum.ln();
-        let pi = u.iter().map(|v| (v - lse).exp()).collect();
-        UpdateEval { u, pi, active, lse }
+        let lse = max + u.iter().map(|v| (v - max).exp()).sum::<f64>().ln();
+        let logw: Vec<f64> = u.iter().map(|v| v - lse).collect();
+        let goals = (0..self.humans)
+            .map(|j| {
+                let mut g = [0.0; 2];
+                for (s, w) in logw.iter().enumerate() {
+                    let w = self.goal_weight(*w).0;
+                    let p = self.next[s * self.humans + j];
+                    g[0] += w * p[0];
+                    g[1] += w * p[1];
+                }
+                g
+            })
+            .collect();
+        (logw, goals, lse)
     }
 
     /// Goal-sum weight `max(exp(logw'_s), ε)` and whether its data branch is active.
@@ -188,39 +182,21 @@ impl UpdateBlock {
         }
     }
 
-    /// Sparse gradient of `u_q`: `(local input, value)`.
-    fn grad_u(&self, z: &[f64], e: &UpdateEval, q: usize) -> Vec<(usize, f64)> {
-        let mut g = Vec::with_capacity(1 + 2 * self.humans);
-        if self.config.stateful {
-            g.push((self.prev(q), 1.0));
-        }
-        if e.active[q] {
-            let f = -self.curvature();
-            for j in 0..self.humans {
-                let c = self.current[q * self.humans + j];
-                for (k, ck) in c.iter().enumerate() {
-                    g.push((self.position(j, k), f * (z[self.position(j, k)] - ck)));
-                }
-            }
-        }
-        g
-    }
-
     /// Local inputs each row depends on.
     pub(crate) fn supports(&self) -> Vec<Vec<usize>> {
         let mut out = Vec::with_capacity(self.rows());
-        let mut x: Vec<usize> = Vec::new();
-        if self.config.stateful {
-            x.extend((0..self.samples).map(|q| self.prev(q)));
-        }
-        for j in 0..self.humans {
-            x.extend([self.position(j, 0), self.position(j, 1)]);
-        }
         for s in 0..self.samples {
-            let mut r = x.clone();
-            r.push(self.new_weight(s));
+            let mut r = Vec::with_capacity(3 + 2 * self.humans);
+            if self.config.stateful {
+                r.push(self.prev(s));
+            }
+            for j in 0..self.humans {
+                r.extend([self.position(j, 0), self.position(j, 1)]);
+            }
+            r.extend([self.new_weight(s), self.normaliser()]);
             out.push(r);
         }
+        out.push((0..self.samples).map(|s| self.new_weight(s)).collect());
         for j in 0..self.humans {
             for c in 0..2 {
                 let mut r: Vec<usize> = (0..self.samples).map(|s| self.new_weight(s)).collect();
@@ -231,31 +207,25 @@ impl UpdateBlock {
         out
     }
 
-    /// Local Hessian pattern `(i, j)`, `i ≥ j`.
+    /// Local Hessian pattern `(i, j)`, `i ≥ j`: diagonal on the positions and new weights.
     pub(crate) fn hessian_pattern(&self) -> Vec<(usize, usize)> {
-        let mut x: Vec<usize> = Vec::new();
-        if self.config.stateful {
-            x.extend((0..self.samples).map(|q| self.prev(q)));
-        }
-        for j in 0..self.humans {
-            x.extend([self.position(j, 0), self.position(j, 1)]);
-        }
-        let mut out = Vec::new();
-        for (a, &i) in x.iter().enumerate() {
-            for &j in &x[..=a] {
-                out.push((i.max(j), i.min(j)));
-            }
-        }
+        let mut out: Vec<(usize, usize)> = (0..self.humans)
+            .flat_map(|j| [self.position(j, 0), self.position(j, 1)])
+            .map(|i| (i, i))
+            .collect();
         out.extend((0..self.samples).map(|s| (self.new_weight(s), self.new_weight(s))));
         out
     }
 
     /// Row values.
     pub(crate) fn values(&self, z: &[f64], out: &mut [f64]) {
-        let e = self.eval(z);
+        let l = z[self.normaliser()];
+        let mut norm = -1.0;
         for s in 0..self.samples {
-            out[s] = z[self.new_weight(s)] - (e.u[s] - e.lse);
+            out[s] = z[self.new_weight(s)] - self.u(z, s).0 + l;
+            norm += z[self.new_weight(s)].exp();
         }
+        out[self.samples] = norm;
         for j in 0..self.humans {
             for c in 0..2 {
                 let mut g = 0.0;
@@ -263,7 +233,7 @@ impl UpdateBlock {
                     g += self.goal_weight(z[self.new_weight(s)]).0
                         * self.next[s * self.humans + j][c];
                 }
-                out[self.samples + 2 * j + c] = z[self.goal(j, c)] - g;
+                out[self.goal_row(j, c)] = z[self.goal(j, c)] - g;
             }
         }
     }
@@ -273,29 +243,31 @@ impl UpdateBlock {
         let len = self.len();
         jac.clear();
         jac.resize(self.rows() * len, 0.0);
-        let e = self.eval(z);
-        // Σ_q π_q ∇u_q.
-        let mut mean = vec![0.0; len];
-        let grads: Vec<Vec<(usize, f64)>> =
-            (0..self.samples).map(|q| self.grad_u(z, &e, q)).collect();
-        for (q, g) in grads.iter().enumerate() {
-            for &(i, v) in g {
-                mean[i] += e.pi[q] * v;
+        let curv = self.curvature();
+        for s in 0..self.samples {
+            let row = &mut jac[s * len..(s + 1) * len];
+            row[self.new_weight(s)] = 1.0;
+            row[self.normaliser()] = 1.0;
+            if self.config.stateful {
+                row[self.prev(s)] = -1.0;
+            }
+            // −∂ℓ_s/∂p = (2κ/h)(p − ŝ) on the data branch.
+            if self.log_likelihood(z, s).1 {
+                for j in 0..self.humans {
+                    let c = self.current[s * self.humans + j];
+                    for (k, ck) in c.iter().enumerate() {
+                        let i = self.position(j, k);
+                        row[i] = curv * (z[i] - ck);
+                    }
+                }
             }
         }
         for s in 0..self.samples {
-            let row = &mut jac[s * len..(s + 1) * len];
-            for (i, m) in mean.iter().enumerate() {
-                row[i] = *m;
-            }
-            for &(i, v) in &grads[s] {
-                row[i] -= v;
-            }
-            row[self.new_weight(s)] += 1.0;
+            jac[self.samples * len + self.new_weight(s)] = z[self.new_weight(s)].exp();
         }
         for j in 0..self.humans {
             for c in 0..2 {
-                let r = self.samples + 2 * j + c;
+                let r = self.goal_row(j, c);
                 let row = &mut jac[r * len..(r + 1) * len];
                 row[self.goal(j, c)] = 1.0;
                 for s in 0..self.samples {
@@ -308,66 +280,37 @@ impl UpdateBlock {
         }
     }
 
-    /// Dense row-major `len × len` Hessian of `Σ_r mu[r]·row_r` (full, symmetric).
+    /// Dense row-major `len × len` Hessian of `Σ_r mu[r]·row_r` (diagonal).
     pub(crate) fn hessian(&self, z: &[f64], mu: &[f64], hess: &mut Vec<f64>) {
         let len = self.len();
         hess.clear();
         hess.resize(len * len, 0.0);
-        let e = self.eval(z);
-        let s_n = self.samples;
-        let m_sum: f64 = mu[..s_n].iter().sum();
-        if mu[..s_n].iter().any(|&m| m != 0.0) {
-            // M·J_uᵀ(diag π − ππᵀ)J_u = M·[Σ_q π_q ∇u_q∇u_qᵀ − ḡḡᵀ], ḡ = Σ_q π_q ∇u_q.
-            let grads: Vec<Vec<(usize, f64)>> = (0..s_n).map(|q| self.grad_u(z, &e, q)).collect();
-            let mut mean = vec![0.0; len];
-            for (q, g) in grads.iter().enumerate() {
-                for &(i, v) in g {
-                    mean[i] += e.pi[q] * v;
-                }
+        let curv = self.curvature();
+        let mut diag_p = 0.0;
+        for s in 0..self.samples {
+            if self.log_likelihood(z, s).1 {
+                diag_p += mu[s] * curv;
             }
-            for (q, g) in grads.iter().enumerate() {
-                let w = m_sum * e.pi[q];
-                for &(i, vi) in g {
-                    for &(j, vj) in g {
-                        hess[i * len + j] += w * vi * vj;
+        }
+        for j in 0..self.humans {
+            for c in 0..2 {
+                let i = self.position(j, c);
+                hess[i * len + i] = diag_p;
+            }
+        }
+        for s in 0..self.samples {
+            let lw = z[self.new_weight(s)];
+            let mut acc = mu[self.samples] * lw.exp();
+            let (w, active) = self.goal_weight(lw);
+            if active {
+                for j in 0..self.humans {
+                    for c in 0..2 {
+                        acc -= mu[self.goal_row(j, c)] * w * self.next[s * self.humans + j][c];
                     }
                 }
             }
-            let nz: Vec<usize> = (0..len).filter(|&i| mean[i] != 0.0).collect();
-            for &i in &nz {
-                for &j in &nz {
-                    hess[i * len + j] -= m_sum * mean[i] * mean[j];
-                }
-            }
-            // −Σ_q (μ_q − M π_q)·∇²u_q with ∇²u_q = −(2κ/h) a_q I on the positions.
-            let curv = self.curvature();
-            let mut diag = 0.0;
-            for q in 0..s_n {
-                if e.active[q] {
-                    diag += (mu[q] - m_sum * e.pi[q]) * curv;
-                }
-            }
-            for j in 0..self.humans {
-                for c in 0..2 {
-                    let i = self.position(j, c);
-                    hess[i * len + i] += diag;
-                }
-            }
-        }
-        // Goal rows: −μ_{jc}·w_s·ŝ_{s,j,c}(t+1) on (logw'_s, logw'_s).
-        for s in 0..s_n {
-            let (w, active) = self.goal_weight(z[self.new_weight(s)]);
-            if !active {
-                continue;
-            }
-            let mut acc = 0.0;
-            for j in 0..self.humans {
-                for c in 0..2 {
-                    acc -= mu[s_n + 2 * j + c] * w * self.next[s * self.humans + j][c];
-                }
-            }
             let i = self.new_weight(s);
-            hess[i * len + i] += acc;
+            hess[i * len + i] = acc;
         }
     }
 }

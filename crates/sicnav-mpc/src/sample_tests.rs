@@ -209,7 +209,8 @@ fn update_rows_agree_with_sicnav_weights() {
                     zl[b.position(j, 0)] = p[h][0];
                     zl[b.position(j, 1)] = p[h][1];
                 }
-                let (logw, goals) = b.apply(&zl);
+                let (logw, goals, lse) = b.apply(&zl);
+                zl[b.normaliser()] = lse;
                 let (out, der) = &reference[set];
                 for q in 0..S {
                     assert!(
@@ -230,34 +231,38 @@ fn update_rows_agree_with_sicnav_weights() {
                 let mut jac = Vec::new();
                 b.jacobian(&zl, &mut jac);
                 let len = b.len();
+                // The implicit derivatives of the rows' solution (logw', L, g') with respect to
+                // x = (logw, p'): rows s give d logw'_s = −J_{s,x} dx − dL, the normalisation
+                // row Σ_s w_s d logw'_s = 0 gives dL = −Σ_q w_q J_{q,x} dx (Σ w = 1), so
+                // d logw'_s / dx = −J_{s,x} + Σ_q w_q J_{q,x}.
+                let w: Vec<f64> = logw.iter().map(|l| l.exp()).collect();
+                let dlogw = |s: usize, x: usize| -> f64 {
+                    -jac[s * len + x] + (0..S).map(|q| w[q] * jac[q * len + x]).sum::<f64>()
+                };
+                let close = |want: f64, got: f64| (want - got).abs() < 1e-8 * (1.0 + want.abs());
                 for s in 0..S {
                     for q in 0..S {
                         let want = der.dlogw_dprev.get(s, q);
-                        let got = -jac[s * len + b.prev(q)];
-                        assert!((want - got).abs() < 1e-8 * (1.0 + want.abs()), "dprev");
+                        assert!(close(want, dlogw(s, b.prev(q))), "dprev {want}");
                     }
                     for j in 0..humans.len() {
                         for c in 0..2 {
                             let want = der.dlogw_dp.get(s, 2 * j + c);
-                            let got = -jac[s * len + b.position(j, c)];
-                            assert!((want - got).abs() < 1e-8 * (1.0 + want.abs()), "dp");
+                            assert!(close(want, dlogw(s, b.position(j, c))), "dp {want}");
                         }
                     }
                 }
-                // Goals: dg/dp = −(∂row_g/∂logw')·(∂logw'/∂p).
+                // Goals: dg/dp = −(∂row_g/∂logw')·(d logw'/dp).
                 for j in 0..humans.len() {
                     for c in 0..2 {
-                        let r = S + 2 * j + c;
+                        let r = S + 1 + 2 * j + c;
                         for col in 0..2 * humans.len() {
-                            let (jj, cc) = (col / 2, col % 2);
+                            let x = b.position(col / 2, col % 2);
                             let got: f64 = (0..S)
-                                .map(|s| {
-                                    -jac[r * len + b.new_weight(s)]
-                                        * -jac[s * len + b.position(jj, cc)]
-                                })
+                                .map(|s| -jac[r * len + b.new_weight(s)] * dlogw(s, x))
                                 .sum();
                             let want = der.dgoal_dp.get(2 * j + c, col);
-                            assert!((want - got).abs() < 1e-8 * (1.0 + want.abs()), "dgoal");
+                            assert!(close(want, got), "dgoal {want} {got}");
                         }
                     }
                 }
@@ -326,7 +331,7 @@ fn sizes_of_the_sample_transcriptions() {
         let p = MpcProblem::new(&config, data(&config, form, &mut rng));
         let l = p.layout();
         let cvg = 4 * (17 + 45);
-        let extra = 3 * (sets * S + 2 * H) + 4 * H;
+        let extra = 3 * (sets * (S + 1) + 2 * H) + 4 * H;
         assert_eq!(p.num_vars(), cvg + extra);
         assert_eq!(p.num_cons(), 4 * (15 + 39) + extra);
         assert_eq!(l.weight_sets(), sets);
