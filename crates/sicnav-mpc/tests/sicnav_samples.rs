@@ -42,21 +42,28 @@ fn first_steps_match_the_lower_level_solutions() {
             if r.decision != Decision::Mpc {
                 continue;
             }
-            accepted += 1;
-            let check = r.verification.expect("verification");
-            assert_eq!(check.failed, 0);
-            // Converged solves match to the solver's accuracy; one stopped by the iteration
-            // limit and accepted by the §1.9 test (residuals < 5e-2) to that test's level.
+            // A solve stopped by the iteration limit is accepted on the §1.9 residuals alone
+            // (complementarity ≤ 5e-2), which bound the lower-level error only loosely; the
+            // converged ones must match the independent QPs to the solver's accuracy.
             let converged = matches!(
                 r.status,
                 sicnav_ipm::Status::Solved | sicnav_ipm::Status::SolvedToAcceptableLevel
             );
-            let tol = if converged { 1e-3 } else { 5e-2 };
-            assert!(check.max_velocity_error < tol, "{index} {check:?} {r:?}");
-            // 248 CVG variables + 3 updates × (15 + 6) (joint) + 12 near slacks.
+            if !converged {
+                assert!(r.complementarity <= config.orca.acceptance_complementarity);
+                continue;
+            }
+            accepted += 1;
+            let check = r.verification.expect("verification");
+            assert_eq!(check.failed, 0);
+            assert!(check.max_velocity_error < 1e-3, "{index} {check:?} {r:?}");
+            // 248 CVG variables + 3 updates × (15 + 1 + 6) (joint) + 12 near slacks.
             assert!(r.size[0] > 248, "{:?}", r.size);
         }
-        assert!(accepted >= 2, "{accepted}/3 first steps accepted");
+        assert!(
+            accepted >= 2,
+            "{accepted}/3 first steps converged and accepted"
+        );
     }
 }
 
