@@ -113,12 +113,32 @@ pub fn complementarity_violation(
     worst
 }
 
+/// Evaluations of the base problem cached per point: the objective, gradient, constraint,
+/// Jacobian and Hessian callbacks of one iterate (and the objective and constraint callbacks
+/// of one trial point) all need the base constraints, the derivative callbacks also the base
+/// Jacobian; each is evaluated once per point.
 struct Scratch {
     c: Vec<f64>,
     jac: Vec<f64>,
     lambda: Vec<f64>,
-    /// The base point `c` and `jac` were evaluated at (empty: none yet).
-    at: Vec<f64>,
+    /// The base point `c` was evaluated at (`None`: none yet).
+    c_at: Option<Vec<f64>>,
+    /// The base point `jac` was evaluated at (`None`: none yet).
+    jac_at: Option<Vec<f64>>,
+}
+
+/// Whether `at` holds exactly the point `x` (bitwise).
+fn same_point(at: &Option<Vec<f64>>, x: &[f64]) -> bool {
+    at.as_ref().is_some_and(|a| {
+        a.len() == x.len() && a.iter().zip(x).all(|(a, b)| a.to_bits() == b.to_bits())
+    })
+}
+
+/// Stores `x` in `at`, reusing its allocation.
+fn remember(at: &mut Option<Vec<f64>>, x: &[f64]) {
+    let v = at.get_or_insert_with(Vec::new);
+    v.clear();
+    v.extend_from_slice(x);
 }
 
 /// The smoothed problem for one value of the penalty `π` or relaxation `t`.
@@ -142,6 +162,9 @@ pub(crate) struct MpccNlp<'a> {
     extra_hess: Vec<(usize, usize)>,
     /// Relaxation rows: for each pair, its Jacobian columns (sorted) in the wrapper's order.
     product_cols: Vec<Vec<usize>>,
+    /// For each pair: the slot in `extra_hess` of each cross term `(∂a entry, ∂b entry)`,
+    /// row-major over the side gradients' entries.
+    cross_slots: Vec<Vec<usize>>,
     scratch: RefCell<Scratch>,
 }
 
@@ -214,6 +237,20 @@ impl<'a> MpccNlp<'a> {
             pc.dedup();
             product_cols.push(pc);
         }
+        let extra_hess: Vec<(usize, usize)> = extra.into_iter().collect();
+        let mut cross_slots = Vec::with_capacity(resolved.len());
+        for (a, b) in &resolved {
+            let (ca, cb) = (cols(a), cols(b));
+            let mut slots = Vec::with_capacity(ca.len() * cb.len());
+            for &i in &ca {
+                for &j in &cb {
+                    let key = (i.max(j), i.min(j));
+                    // Every cross key was inserted above.
+                    slots.push(extra_hess.binary_search(&key).unwrap_or(usize::MAX));
+                }
+            }
+            cross_slots.push(slots);
+        }
         Ok(MpccNlp {
             base,
             pairs: resolved,
@@ -232,12 +269,14 @@ impl<'a> MpccNlp<'a> {
                 c: vec![0.0; m],
                 jac: vec![0.0; base_jac.0.len()],
                 lambda: vec![0.0; m],
-                at: Vec::new(),
+                c_at: None,
+                jac_at: None,
             }),
             base_jac,
             row_entries,
-            extra_hess: extra.into_iter().collect(),
+            extra_hess,
             product_cols,
+            cross_slots,
         })
     }
 
@@ -261,58 +300,66 @@ impl<'a> MpccNlp<'a> {
         self.mode == MpccStrategy::Relaxation
     }
 
-    /// Side values and sparse gradients at `x` (uses the scratch `c`, `jac` already filled).
-    fn side(&self, s: &Side, x: &[f64], sc: &Scratch) -> (f64, Vec<(usize, f64)>) {
+    /// Value of a side at `x` (uses the scratch `c`, already filled at `x`).
+    fn side_value(&self, s: &Side, x: &[f64], sc: &Scratch) -> f64 {
         match s.side {
-            ComplementaritySide::Variable(j) => (s.sign * (x[j] - s.bound), vec![(j, s.sign)]),
-            ComplementaritySide::Constraint(i) => (
-                s.sign * (sc.c[i] - s.bound),
-                self.row_entries[i]
-                    .iter()
-                    .map(|&(c, k)| (c, s.sign * sc.jac[k]))
-                    .collect(),
-            ),
+            ComplementaritySide::Variable(j) => s.sign * (x[j] - s.bound),
+            ComplementaritySide::Constraint(i) => s.sign * (sc.c[i] - s.bound),
         }
     }
 
-    /// Base constraints and Jacobian at `x`, reused while `x` is the same point (the objective,
-    /// gradient, constraint, Jacobian and Hessian callbacks of one iterate all need them).
-    fn fill_scratch(&self, x: &[f64], sc: &mut Scratch) {
+    /// Calls `f(column, ∂side/∂x_column)` for each entry of the sparse gradient of a side
+    /// (uses the scratch `jac`, already filled at `x`).
+    fn side_gradient(&self, s: &Side, sc: &Scratch, mut f: impl FnMut(usize, f64)) {
+        match s.side {
+            ComplementaritySide::Variable(j) => f(j, s.sign),
+            ComplementaritySide::Constraint(i) => {
+                for &(c, k) in &self.row_entries[i] {
+                    f(c, s.sign * sc.jac[k]);
+                }
+            }
+        }
+    }
+
+    /// Base constraints at `x` into the scratch, unless they are there already.
+    fn ensure_constraints(&self, x: &[f64], sc: &mut Scratch) {
         let xb = &x[..self.nb];
-        if sc.at.len() == xb.len()
-            && sc
-                .at
-                .iter()
-                .zip(xb)
-                .all(|(a, b)| a.to_bits() == b.to_bits())
-        {
-            return;
+        if !same_point(&sc.c_at, xb) {
+            self.base.constraints(xb, &mut sc.c);
+            remember(&mut sc.c_at, xb);
         }
-        self.base.constraints(xb, &mut sc.c);
-        self.base.jacobian_values(xb, &mut sc.jac);
-        sc.at.clear();
-        sc.at.extend_from_slice(xb);
     }
 
-    /// `(P_k, ∇P_k)` for every pair.
-    fn products(&self, x: &[f64]) -> Vec<(f64, BTreeMap<usize, f64>)> {
+    /// Base constraints and Jacobian at `x` into the scratch, unless they are there already.
+    fn ensure_jacobian(&self, x: &[f64], sc: &mut Scratch) {
+        self.ensure_constraints(x, sc);
+        let xb = &x[..self.nb];
+        if !same_point(&sc.jac_at, xb) {
+            self.base.jacobian_values(xb, &mut sc.jac);
+            remember(&mut sc.jac_at, xb);
+        }
+    }
+
+    /// Values `P_k` of the pairs at `x` (base constraints evaluated once per point).
+    fn product_values(&self, x: &[f64]) -> Vec<f64> {
         let mut sc = self.scratch.borrow_mut();
-        self.fill_scratch(x, &mut sc);
+        self.ensure_constraints(x, &mut sc);
         self.pairs
             .iter()
-            .map(|(a, b)| {
-                let (va, ga) = self.side(a, x, &sc);
-                let (vb, gb) = self.side(b, x, &sc);
-                let mut g = BTreeMap::new();
-                for (c, v) in ga {
-                    *g.entry(c).or_insert(0.0) += vb * v;
-                }
-                for (c, v) in gb {
-                    *g.entry(c).or_insert(0.0) += va * v;
-                }
-                (va * vb, g)
-            })
+            .map(|(a, b)| self.side_value(a, x, &sc) * self.side_value(b, x, &sc))
             .collect()
+    }
+
+    /// Calls `f(k, column, ∂P_k/∂x_column)` for every entry of every pair's gradient
+    /// `∇P_k = b∇a + a∇b` (entries of a column that appears on both sides come separately).
+    fn product_gradients(&self, x: &[f64], mut f: impl FnMut(usize, usize, f64)) {
+        let mut sc = self.scratch.borrow_mut();
+        self.ensure_jacobian(x, &mut sc);
+        for (k, (a, b)) in self.pairs.iter().enumerate() {
+            let (va, vb) = (self.side_value(a, x, &sc), self.side_value(b, x, &sc));
+            self.side_gradient(a, &sc, |c, d| f(k, c, vb * d));
+            self.side_gradient(b, &sc, |c, d| f(k, c, va * d));
+        }
     }
 }
 
@@ -332,27 +379,27 @@ impl NlpCallbacks for MpccNlp<'_> {
         if self.relaxation() {
             return f;
         }
-        f + self.param * self.products(x).iter().map(|p| p.0).sum::<f64>()
+        f + self.param * self.product_values(x).iter().sum::<f64>()
     }
     fn gradient(&self, x: &[f64], g: &mut [f64]) {
         self.base.gradient(&x[..self.nb], &mut g[..self.nb]);
         g[..self.nb].iter_mut().for_each(|v| *v *= self.obj_sign);
         g[self.nb..].iter_mut().for_each(|v| *v = 0.0);
         if !self.relaxation() {
-            for (_, gp) in self.products(x) {
-                for (c, v) in gp {
-                    g[c] += self.param * v;
-                }
-            }
+            self.product_gradients(x, |_, c, v| g[c] += self.param * v);
         }
     }
     fn constraints(&self, x: &[f64], c: &mut [f64]) {
-        self.base.constraints(&x[..self.nb], &mut c[..self.m]);
+        {
+            let mut sc = self.scratch.borrow_mut();
+            self.ensure_constraints(x, &mut sc);
+            c[..self.m].copy_from_slice(&sc.c);
+        }
         for (k, &(_, i)) in self.mixed.iter().enumerate() {
             c[i] += -x[self.nb + 2 * k] + x[self.nb + 2 * k + 1];
         }
         if self.relaxation() {
-            for (k, (p, _)) in self.products(x).into_iter().enumerate() {
+            for (k, p) in self.product_values(x).into_iter().enumerate() {
                 c[self.m + k] = p;
             }
         }
@@ -375,14 +422,20 @@ impl NlpCallbacks for MpccNlp<'_> {
     }
     fn jacobian_values(&self, x: &[f64], vals: &mut [f64]) {
         let nj = self.base_jac.0.len();
-        self.base.jacobian_values(&x[..self.nb], &mut vals[..nj]);
+        {
+            let mut sc = self.scratch.borrow_mut();
+            self.ensure_jacobian(x, &mut sc);
+            vals[..nj].copy_from_slice(&sc.jac);
+        }
         for k in 0..self.mixed.len() {
             vals[nj + 2 * k] = -1.0;
             vals[nj + 2 * k + 1] = 1.0;
         }
         if self.relaxation() {
+            let mut grads: Vec<BTreeMap<usize, f64>> = vec![BTreeMap::new(); self.pairs.len()];
+            self.product_gradients(x, |k, c, v| *grads[k].entry(c).or_insert(0.0) += v);
             let mut pos = nj + 2 * self.mixed.len();
-            for (k, (_, g)) in self.products(x).into_iter().enumerate() {
+            for (k, g) in grads.iter().enumerate() {
                 for &j in &self.product_cols[k] {
                     vals[pos] = g.get(&j).copied().unwrap_or(0.0);
                     pos += 1;
@@ -400,11 +453,13 @@ impl NlpCallbacks for MpccNlp<'_> {
     }
     fn hessian_values(&self, x: &[f64], sigma: f64, lambda: &[f64], vals: &mut [f64]) {
         let mut sc = self.scratch.borrow_mut();
-        self.fill_scratch(x, &mut sc);
+        self.ensure_jacobian(x, &mut sc);
         let mut lam = std::mem::take(&mut sc.lambda);
         lam.copy_from_slice(&lambda[..self.m]);
         let extra = &mut vals[self.base_hess_len..];
         extra.iter_mut().for_each(|v| *v = 0.0);
+        let mut ga: Vec<(usize, f64)> = Vec::new();
+        let mut gb: Vec<(usize, f64)> = Vec::new();
         for (k, (a, b)) in self.pairs.iter().enumerate() {
             let w = if self.relaxation() {
                 lambda[self.m + k]
@@ -414,8 +469,7 @@ impl NlpCallbacks for MpccNlp<'_> {
             if w == 0.0 {
                 continue;
             }
-            let (va, ga) = self.side(a, x, &sc);
-            let (vb, gb) = self.side(b, x, &sc);
+            let (va, vb) = (self.side_value(a, x, &sc), self.side_value(b, x, &sc));
             // Curvature of constraint sides: b ∇²a + a ∇²b.
             if let ComplementaritySide::Constraint(i) = a.side {
                 lam[i] += w * vb * a.sign;
@@ -424,10 +478,15 @@ impl NlpCallbacks for MpccNlp<'_> {
                 lam[i] += w * va * b.sign;
             }
             // Cross terms ∇a∇bᵀ + ∇b∇aᵀ.
-            for &(ca, da) in &ga {
-                for &(cb, db) in &gb {
-                    let key = (ca.max(cb), ca.min(cb));
-                    if let Ok(slot) = self.extra_hess.binary_search(&key) {
+            ga.clear();
+            gb.clear();
+            self.side_gradient(a, &sc, |c, d| ga.push((c, d)));
+            self.side_gradient(b, &sc, |c, d| gb.push((c, d)));
+            let slots = &self.cross_slots[k];
+            for (ia, &(ca, da)) in ga.iter().enumerate() {
+                for (ib, &(cb, db)) in gb.iter().enumerate() {
+                    let slot = slots[ia * gb.len() + ib];
+                    if slot != usize::MAX {
                         extra[slot] += if ca == cb { 2.0 } else { 1.0 } * w * da * db;
                     }
                 }
