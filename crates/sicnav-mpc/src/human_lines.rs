@@ -129,23 +129,28 @@ pub(crate) struct LineJet {
     pub(crate) hb: [[f64; MAX_THETA]; MAX_THETA],
 }
 
-fn jet_n<const N: usize>(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
-    let vars: [Dual2<N>; N] = std::array::from_fn(|i| Dual2::variable(th[i], i));
-    let line = line_of(kind, &vars, p);
-    let n = line.normal();
-    let b = line.offset();
-    let mut jet = LineJet {
-        n: [n.x.re, n.y.re],
+fn empty_jet(n: [f64; 2]) -> LineJet {
+    LineJet {
+        n,
         dn: [[0.0; MAX_THETA]; 2],
         db: [0.0; MAX_THETA],
         hn: [[[0.0; MAX_THETA]; MAX_THETA]; 2],
         hb: [[0.0; MAX_THETA]; MAX_THETA],
-    };
-    for i in 0..N {
+    }
+}
+
+/// Jet of a wall line: its four inputs `θ = [p_A, v_A]` seeded directly.
+fn wall_jet(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
+    let vars: [Dual2<4>; 4] = std::array::from_fn(|i| Dual2::variable(th[i], i));
+    let line = line_of(kind, &vars, p);
+    let n = line.normal();
+    let b = line.offset();
+    let mut jet = empty_jet([n.x.re, n.y.re]);
+    for i in 0..4 {
         jet.dn[0][i] = n.x.du[i];
         jet.dn[1][i] = n.y.du[i];
         jet.db[i] = b.du[i];
-        for j in 0..N {
+        for j in 0..4 {
             jet.hn[0][i][j] = n.x.hess[i][j];
             jet.hn[1][i][j] = n.y.hess[i][j];
             jet.hb[i][j] = b.hess[i][j];
@@ -154,39 +159,234 @@ fn jet_n<const N: usize>(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet 
     jet
 }
 
-fn grad_n<const N: usize>(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
-    let vars: [Dual<N>; N] = std::array::from_fn(|i| Dual::variable(th[i], i));
+/// First derivatives of a wall line (first-order [`Dual`]).
+fn wall_gradient(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
+    let vars: [Dual<4>; 4] = std::array::from_fn(|i| Dual::variable(th[i], i));
     let line = line_of(kind, &vars, p);
     let n = line.normal();
     let b = line.offset();
-    let mut jet = LineJet {
-        n: [n.x.re, n.y.re],
-        dn: [[0.0; MAX_THETA]; 2],
-        db: [0.0; MAX_THETA],
-        hn: [[[0.0; MAX_THETA]; MAX_THETA]; 2],
-        hb: [[0.0; MAX_THETA]; MAX_THETA],
-    };
-    jet.dn[0][..N].copy_from_slice(&n.x.du);
-    jet.dn[1][..N].copy_from_slice(&n.y.du);
-    jet.db[..N].copy_from_slice(&b.du);
+    let mut jet = empty_jet([n.x.re, n.y.re]);
+    jet.dn[0][..4].copy_from_slice(&n.x.du);
+    jet.dn[1][..4].copy_from_slice(&n.y.du);
+    jet.db[..4].copy_from_slice(&b.du);
+    jet
+}
+
+/// An agent line through its reduced coordinates.
+///
+/// [`agent_line`] reads `θ` only through `q = (r, w)`, `r = p_B − p_A`, `w = v_A − v_B` (the
+/// direction `d(q)` and the correction `u(q)`), and through `v_A` in the point
+/// `P = v_A + ½u(q)`. So the normal `n(q)` has four inputs, and the offset is
+/// `b = n(q)·(v_A + ½u(q))`, or the constant `−1.15ρ` where the line is invalidated
+/// ([`sicnav_orca::invalidate_if_outside`]: `P = −1.15ρ n`, `|n| = 1`). The jets are computed
+/// in `q` (a [`Dual2<4>`] instead of one over the 8 or 9 inputs `θ`) and carried to `θ` by the
+/// chain rule through `φ = (q, v_A)`:
+/// `∇_θ F = Dᵀ∇_φ F`, `∇²_θ F = Dᵀ∇²_φ F D + Σ_k ∂F/∂φ_k ∇²_θ φ_k`, `D = ∂φ/∂θ`.
+/// The only nonzero `∇²_θ φ_k` are those of the robot's velocity `v_prev (cosθ, sinθ)`.
+struct AgentCoordinates {
+    /// Values `(r, w)`, computed as [`line_of`] computes them (so the values are identical).
+    q: [f64; 4],
+    /// `v_A`.
+    va: [f64; 2],
+    /// Combined radius.
+    radius: f64,
+    /// Per input `θ_t`: its entries `(k, ∂φ_k/∂θ_t)` (at most two), `φ = (r, w, v_A)`.
+    cols: [[(usize, f64); 2]; MAX_THETA],
+    /// Number of entries of each column.
+    counts: [usize; MAX_THETA],
+    /// Number of inputs `θ`.
+    arity: usize,
+    /// `(k, t, s, ∂²φ_k/∂θ_t∂θ_s)` with `t ≠ s` (each unordered pair once).
+    second: [(usize, usize, usize, f64); 2],
+    /// Number of entries of `second`.
+    n_second: usize,
+}
+
+impl AgentCoordinates {
+    /// The reduced coordinates of an agent line (`kind` `Human` or `Robot`).
+    fn new(kind: LineKind, th: &[f64], p: &LineParams) -> Self {
+        let (pa, va) = ([th[0], th[1]], [th[2], th[3]]);
+        let mut c = AgentCoordinates {
+            q: [0.0; 4],
+            va,
+            radius: 0.0,
+            cols: [[(0, 0.0); 2]; MAX_THETA],
+            counts: [0; MAX_THETA],
+            arity: 0,
+            second: [(0, 0, 0, 0.0); 2],
+            n_second: 0,
+        };
+        let mut col = |t: usize, k: usize, v: f64| {
+            c.cols[t][c.counts[t]] = (k, v);
+            c.counts[t] += 1;
+        };
+        // p_A, v_A.
+        col(0, 0, -1.0);
+        col(1, 1, -1.0);
+        col(2, 2, 1.0);
+        col(2, 4, 1.0);
+        col(3, 3, 1.0);
+        col(3, 5, 1.0);
+        let (pb, vb) = match kind {
+            LineKind::Robot => {
+                let (s, cs, v) = (th[6], th[7], th[8]);
+                col(4, 0, 1.0);
+                col(5, 1, 1.0);
+                col(6, 3, -v);
+                col(7, 2, -v);
+                col(8, 2, -cs);
+                col(8, 3, -s);
+                c.second = [(2, 7, 8, -1.0), (3, 6, 8, -1.0)];
+                c.n_second = 2;
+                c.arity = 9;
+                c.radius = p.human_robot_radius;
+                ([th[4], th[5]], [v * cs, v * s])
+            }
+            _ => {
+                col(4, 0, 1.0);
+                col(5, 1, 1.0);
+                col(6, 2, -1.0);
+                col(7, 3, -1.0);
+                c.arity = 8;
+                c.radius = p.human_human_radius;
+                ([th[4], th[5]], [th[6], th[7]])
+            }
+        };
+        c.q = [pb[0] - pa[0], pb[1] - pa[1], va[0] - vb[0], va[1] - vb[1]];
+        c
+    }
+
+    /// The line in `q` on the scalar `T` (the `q` seeded by the caller), not invalidated, and
+    /// whether [`sicnav_orca::invalidate_if_outside`] would move it.
+    fn line<T: Real>(&self, q: [T; 4], p: &LineParams) -> (Line<T>, bool) {
+        let va = Vector2::new(T::from_f64(self.va[0]), T::from_f64(self.va[1]));
+        let pair = AgentPair {
+            relative_position: Vector2::new(q[0], q[1]),
+            relative_velocity: Vector2::new(q[2], q[3]),
+            velocity: va,
+            combined_radius: T::from_f64(self.radius),
+        };
+        let options = OrcaOptions::<T>::sicnav_reference().with_line_invalidation_radius(None);
+        let (line, _) = agent_line(
+            &pair,
+            T::from_f64(p.inv_tau),
+            T::from_f64(p.dt),
+            T::from_f64(1.0 / p.dt),
+            &options,
+        );
+        // The test of `invalidate_if_outside`, on the values.
+        let (d, pt) = (line.direction, line.point);
+        let rho = p.invalidation_radius;
+        let dot = d.x.to_f64() * pt.x.to_f64() + d.y.to_f64() * pt.y.to_f64();
+        let pt_sq = pt.x.to_f64() * pt.x.to_f64() + pt.y.to_f64() * pt.y.to_f64();
+        let invalid = dot * dot + rho * rho - pt_sq < 0.0;
+        (line, invalid)
+    }
+
+    /// `∇_θ F = Dᵀ g` for a φ-gradient `g`.
+    fn gradient(&self, g: &[f64; 6], out: &mut [f64; MAX_THETA]) {
+        for t in 0..self.arity {
+            out[t] = self.cols[t][..self.counts[t]]
+                .iter()
+                .map(|&(k, d)| d * g[k])
+                .sum();
+        }
+    }
+
+    /// `∇²_θ F = Dᵀ h D + Σ_k g_k ∇²_θ φ_k` for a φ-gradient `g` and φ-Hessian `h`.
+    fn hessian(&self, g: &[f64; 6], h: &[[f64; 6]; 6], out: &mut [[f64; MAX_THETA]; MAX_THETA]) {
+        for t in 0..self.arity {
+            for s in 0..=t {
+                let mut v = 0.0;
+                for &(a, da) in &self.cols[t][..self.counts[t]] {
+                    for &(b, db) in &self.cols[s][..self.counts[s]] {
+                        v += da * db * h[a][b];
+                    }
+                }
+                out[t][s] = v;
+                out[s][t] = v;
+            }
+        }
+        for &(k, t, s, d) in &self.second[..self.n_second] {
+            out[t][s] += g[k] * d;
+            out[s][t] += g[k] * d;
+        }
+    }
+}
+
+/// Jet of an agent line (see [`AgentCoordinates`]).
+fn agent_jet(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
+    let c = AgentCoordinates::new(kind, th, p);
+    let q: [Dual2<4>; 4] = std::array::from_fn(|i| Dual2::variable(c.q[i], i));
+    let (line, invalid) = c.line(q, p);
+    let n = line.normal();
+    let mut jet = empty_jet([n.x.re, n.y.re]);
+    let mut g = [0.0; 6];
+    let mut h = [[0.0; 6]; 6];
+    for (comp, nc) in [n.x, n.y].iter().enumerate() {
+        g[..4].copy_from_slice(&nc.du);
+        for a in 0..4 {
+            h[a][..4].copy_from_slice(&nc.hess[a]);
+        }
+        c.gradient(&g, &mut jet.dn[comp]);
+        c.hessian(&g, &h, &mut jet.hn[comp]);
+    }
+    if !invalid {
+        // b = n(q)·P(q) with v_A held constant, plus the v_A terms: ∂b/∂v_A = n,
+        // ∂²b/∂v_A∂q = ∂n/∂q, ∂²b/∂v_A² = 0.
+        let b = n.dot(line.point);
+        g[..4].copy_from_slice(&b.du);
+        g[4] = n.x.re;
+        g[5] = n.y.re;
+        h = [[0.0; 6]; 6];
+        for a in 0..4 {
+            h[a][..4].copy_from_slice(&b.hess[a]);
+            h[4][a] = n.x.du[a];
+            h[a][4] = n.x.du[a];
+            h[5][a] = n.y.du[a];
+            h[a][5] = n.y.du[a];
+        }
+        c.gradient(&g, &mut jet.db);
+        c.hessian(&g, &h, &mut jet.hb);
+    }
+    jet
+}
+
+/// First derivatives of an agent line (see [`AgentCoordinates`]).
+fn agent_gradient(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
+    let c = AgentCoordinates::new(kind, th, p);
+    let q: [Dual<4>; 4] = std::array::from_fn(|i| Dual::variable(c.q[i], i));
+    let (line, invalid) = c.line(q, p);
+    let n = line.normal();
+    let mut jet = empty_jet([n.x.re, n.y.re]);
+    let mut g = [0.0; 6];
+    for (comp, nc) in [n.x, n.y].iter().enumerate() {
+        g[..4].copy_from_slice(&nc.du);
+        c.gradient(&g, &mut jet.dn[comp]);
+    }
+    if !invalid {
+        let b = n.dot(line.point);
+        g[..4].copy_from_slice(&b.du);
+        g[4] = n.x.re;
+        g[5] = n.y.re;
+        c.gradient(&g, &mut jet.db);
+    }
     jet
 }
 
 /// The line's value and first derivatives only (first-order [`Dual`]; Hessians zero).
 pub(crate) fn line_gradient(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
     match kind {
-        LineKind::Human => grad_n::<8>(kind, th, p),
-        LineKind::Robot => grad_n::<9>(kind, th, p),
-        LineKind::Wall(..) => grad_n::<4>(kind, th, p),
+        LineKind::Human | LineKind::Robot => agent_gradient(kind, th, p),
+        LineKind::Wall(..) => wall_gradient(kind, th, p),
     }
 }
 
 /// The jet of the line of `kind` at `θ`.
 pub(crate) fn line_jet(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
     match kind {
-        LineKind::Human => jet_n::<8>(kind, th, p),
-        LineKind::Robot => jet_n::<9>(kind, th, p),
-        LineKind::Wall(..) => jet_n::<4>(kind, th, p),
+        LineKind::Human | LineKind::Robot => agent_jet(kind, th, p),
+        LineKind::Wall(..) => wall_jet(kind, th, p),
     }
 }
 
@@ -299,6 +499,89 @@ mod tests {
             }
         }
         assert!(checked > 500, "{checked}");
+    }
+
+    /// The jet seeded directly in all inputs `θ` (the reference for the reduced coordinates).
+    fn direct_jet<const N: usize>(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
+        let vars: [Dual2<N>; N] = std::array::from_fn(|i| Dual2::variable(th[i], i));
+        let line = line_of(kind, &vars, p);
+        let (n, b) = (line.normal(), line.offset());
+        let mut jet = empty_jet([n.x.re, n.y.re]);
+        for i in 0..N {
+            jet.dn[0][i] = n.x.du[i];
+            jet.dn[1][i] = n.y.du[i];
+            jet.db[i] = b.du[i];
+            for j in 0..N {
+                jet.hn[0][i][j] = n.x.hess[i][j];
+                jet.hn[1][i][j] = n.y.hess[i][j];
+                jet.hb[i][j] = b.hess[i][j];
+            }
+        }
+        jet
+    }
+
+    /// The agent jets through the reduced coordinates `(r, w, v_A)` equal the jets seeded in
+    /// all of `θ` (to rounding), on every branch including invalidated lines; the gradient-only
+    /// path gives the same first derivatives.
+    #[test]
+    #[allow(clippy::needless_range_loop)]
+    fn reduced_agent_jets_match_direct_seeding() {
+        let p = params();
+        let mut seed = 7u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()));
+        let mut invalidated = 0;
+        for kind in [LineKind::Human, LineKind::Robot] {
+            for trial in 0..2000 {
+                let n = kind.arity();
+                // Some points far apart and fast (lines pushed out of the 20 m/s disc).
+                let scale = if trial % 10 == 0 { 60.0 } else { 3.0 };
+                let mut th: Vec<f64> = (0..n).map(|_| scale * rnd()).collect();
+                if kind == LineKind::Robot {
+                    let a: f64 = 6.0 * rnd();
+                    th[6] = a.sin();
+                    th[7] = a.cos();
+                }
+                let reference = if kind == LineKind::Robot {
+                    direct_jet::<9>(kind, &th, &p)
+                } else {
+                    direct_jet::<8>(kind, &th, &p)
+                };
+                let (ours, grad) = (line_jet(kind, &th, &p), line_gradient(kind, &th, &p));
+                if ours.db.iter().all(|&v| v == 0.0) {
+                    invalidated += 1;
+                }
+                for c in 0..2 {
+                    assert_eq!(ours.n[c], reference.n[c]);
+                    assert_eq!(grad.n[c], reference.n[c]);
+                }
+                for i in 0..n {
+                    assert!(close(ours.db[i], reference.db[i]), "{kind:?} db {i}");
+                    assert!(close(grad.db[i], reference.db[i]), "{kind:?} grad db {i}");
+                    for c in 0..2 {
+                        assert!(close(ours.dn[c][i], reference.dn[c][i]));
+                        assert!(close(grad.dn[c][i], reference.dn[c][i]));
+                    }
+                    for j in 0..n {
+                        assert!(
+                            close(ours.hb[i][j], reference.hb[i][j]),
+                            "{kind:?} hb {i} {j}: {} vs {}",
+                            ours.hb[i][j],
+                            reference.hb[i][j]
+                        );
+                        for c in 0..2 {
+                            assert!(close(ours.hn[c][i][j], reference.hn[c][i][j]));
+                        }
+                    }
+                }
+            }
+        }
+        assert!(invalidated > 20, "{invalidated}");
     }
 
     #[test]
