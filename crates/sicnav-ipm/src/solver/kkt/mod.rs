@@ -17,6 +17,7 @@
 
 mod dense;
 mod sparse;
+mod uplooking;
 
 pub use dense::DenseLdl;
 pub use sparse::{KktOrdering, SparseLdl};

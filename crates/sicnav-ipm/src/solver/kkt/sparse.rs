@@ -6,16 +6,17 @@
 //! a fill-reducing ordering (faer's AMD, then each constraint row moved after the variables
 //! of its Jacobian row, see below), stores the matrix *already permuted* as one
 //! triangle in compressed-column form, runs faer's symbolic Cholesky analysis (simplicial or
-//! supernodal, faer's choice) and builds an index map from every input value to its slot in
+//! supernodal, faer's choice; where faer chooses simplicial, the numeric work is done by our
+//! up-looking kernel ([`super::uplooking`]), whose row patterns of `L` are computed once) and builds an index map from every input value to its slot in
 //! the compressed-column value array. All workspace is allocated there as well, so
-//! [`factor`](KktBackend::factor) only scatters the values (summing duplicates) and calls
-//! faer's numeric `LDLᵀ`, and [`solve`](KktBackend::solve) only permutes, solves and refines.
+//! [`factor`](KktBackend::factor) only scatters the values (summing duplicates) and runs the
+//! numeric `LDLᵀ`, and [`solve`](KktBackend::solve) only permutes, solves and refines.
 //!
 //! The numeric factorisation uses plain 1×1 pivots in the fixed order and **no** dynamic
 //! regularisation, so the signs of `D` are the inertia of the matrix (Sylvester). A pivot with
 //! `|d_k| ≤ 1e-13 · Σ_j |K_kj|` (relative to its own row of the permuted matrix, so that tiny
 //! but meaningful pivots such as `−1/Σ_s` of an active inequality are kept), or a non-finite
-//! one, counts as zero; when faer stops at an
+//! one, counts as zero; when the factorisation stops at an
 //! exactly zero or non-finite pivot, that pivot and all later ones count as zero.
 //!
 //! Without pivoting the elimination order decides whether the factorisation exists. Plain
@@ -46,6 +47,7 @@ use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, MatMut, Par, Side};
 
+use super::uplooking::UpLooking;
 use super::{
     validate_pattern, validate_values, Inertia, KktBackend, KktError, KktPattern, KktValues,
 };
@@ -79,9 +81,13 @@ pub struct SparseLdl {
     /// Symbolic factorisation of `P K Pᵀ` (computed with the identity ordering, the AMD
     /// permutation being already applied to `a_sym`).
     symbolic: SymbolicCholesky<usize>,
-    /// Numeric factor values (`L` and `D`, faer's layout).
+    /// Numeric factor values (`L` and `D`, faer's layout; supernodal only).
     l_val: Vec<f64>,
-    /// Position in `l_val` of pivot `k` (permuted order).
+    /// Where faer chose its simplicial factorisation: our up-looking kernel on the same
+    /// order, with the row patterns of `L` computed once (faer recomputes them per
+    /// factorisation).
+    up: Option<UpLooking>,
+    /// Position in `l_val` of pivot `k` (permuted order; supernodal only).
     diag_pos: Vec<usize>,
     /// Nonzeros of `L` (diagonal included).
     l_nnz: usize,
@@ -346,14 +352,11 @@ impl SparseLdl {
         )
         .map_err(|e| backend_err("symbolic factorisation", e))?;
 
-        // Store the triangle the numeric kernel reads, and locate the pivots in its output.
+        // Store the triangle the numeric kernel reads, and locate the pivots in its output
+        // (supernodal; our simplicial kernel keeps its pivots apart and counts its own L).
         let mut diag_pos = vec![0usize; dim];
         let (side, a_sym, map, l_nnz) = match symbolic.raw() {
-            SymbolicCholeskyRaw::Simplicial(s) => {
-                let cp = s.col_ptr();
-                diag_pos.copy_from_slice(&cp[..dim]);
-                (Side::Upper, upper, map, s.len_val())
-            }
+            SymbolicCholeskyRaw::Simplicial(_) => (Side::Upper, upper, map, 0),
             SymbolicCholeskyRaw::Supernodal(s) => {
                 let col_ptr_val = s.col_ptr_for_val();
                 let mut l_nnz = 0;
@@ -385,7 +388,16 @@ impl SparseLdl {
         let solve_mem =
             MemBuffer::try_new(solve_req).map_err(|e| backend_err("solve workspace", e))?;
         let a_val = vec![0.0; a_sym.row_idx().len()];
-        let l_val = vec![0.0; symbolic.len_val()];
+        let up = match side {
+            Side::Upper => Some(UpLooking::new(&a_sym)),
+            Side::Lower => None,
+        };
+        let l_nnz = up.as_ref().map_or(l_nnz, UpLooking::nnz);
+        let l_val = if up.is_some() {
+            Vec::new()
+        } else {
+            vec![0.0; symbolic.len_val()]
+        };
         Ok(SparseLdl {
             pattern: pattern.clone(),
             dim,
@@ -396,6 +408,7 @@ impl SparseLdl {
             map,
             symbolic,
             l_val,
+            up,
             diag_pos,
             l_nnz,
             factor_mem,
@@ -417,6 +430,28 @@ impl SparseLdl {
     /// if it reduces the residual.
     pub fn set_refinement_steps(&mut self, steps: usize) {
         self.refine_steps = steps;
+    }
+
+    /// `x ← (L D Lᵀ)⁻¹ x` with the current factor (ours, or faer's `ldlt`).
+    fn solve_factored(
+        &self,
+        ldlt: &Option<LdltRef<'_, usize, f64>>,
+        x: &mut [f64],
+        mem: &mut MemBuffer,
+    ) {
+        match (&self.up, ldlt) {
+            (Some(up), _) => up.solve_in_place(x),
+            (None, Some(ldlt)) => {
+                let dim = x.len();
+                ldlt.solve_in_place_with_conj(
+                    Conj::No,
+                    MatMut::from_column_major_slice_mut(x, dim, 1),
+                    Par::Seq,
+                    MemStack::new(mem),
+                );
+            }
+            (None, None) => {}
+        }
     }
 
     /// Whether faer chose its supernodal (rather than simplicial) factorisation.
@@ -486,26 +521,25 @@ impl KktBackend for SparseLdl {
         // The refinement test needs ‖K‖∞ (a solve buffer is free while factoring).
         let work = self.work.get_mut().unwrap_or_else(PoisonError::into_inner);
         self.a_norm_inf = sym_norm_inf(a, &mut work.r);
-        let result = self.symbolic.factorize_numeric_ldlt(
-            &mut self.l_val,
-            a,
-            self.side,
-            // Delta and epsilon zero: faer never replaces a pivot.
-            LdltRegularization::default(),
-            Par::Seq,
-            MemStack::new(&mut self.factor_mem),
-            Default::default(),
-        );
-        // Number of pivots faer computed before stopping at an exactly zero or non-finite one.
-        // faer 0.24 reports the failing column 1-based from the simplicial kernel and 0-based
-        // from the supernodal one.
-        let completed = match result {
-            Ok(_) => dim,
-            Err(LdltError::ZeroPivot { index }) => match self.symbolic.raw() {
-                SymbolicCholeskyRaw::Simplicial(_) => index.saturating_sub(1),
-                SymbolicCholeskyRaw::Supernodal(_) => index,
+        let completed = if let Some(up) = self.up.as_mut() {
+            up.factor(a)
+        } else {
+            let result = self.symbolic.factorize_numeric_ldlt(
+                &mut self.l_val,
+                a,
+                self.side,
+                // Delta and epsilon zero: faer never replaces a pivot.
+                LdltRegularization::default(),
+                Par::Seq,
+                MemStack::new(&mut self.factor_mem),
+                Default::default(),
+            );
+            // Number of pivots faer computed before stopping at an exactly zero or non-finite
+            // one (faer 0.24 reports the failing column 0-based from the supernodal kernel).
+            match result {
+                Ok(_) => dim,
+                Err(LdltError::ZeroPivot { index }) => index.min(dim),
             }
-            .min(dim),
         };
         let mut inertia = Inertia {
             zero: dim - completed,
@@ -513,8 +547,11 @@ impl KktBackend for SparseLdl {
         };
         // Row sums of |K| in the permuted order (still in the work buffer).
         let work = self.work.get_mut().unwrap_or_else(PoisonError::into_inner);
-        for (k, &pos) in self.diag_pos[..completed].iter().enumerate() {
-            let d = self.l_val[pos];
+        for k in 0..completed {
+            let d = match &self.up {
+                Some(up) => up.pivots()[k],
+                None => self.l_val[self.diag_pos[k]],
+            };
             if !d.is_finite() || d.abs() <= PIVOT_TOL * work.r[k].max(f64::MIN_POSITIVE) {
                 inertia.zero += 1;
             } else if d > 0.0 {
@@ -544,17 +581,15 @@ impl KktBackend for SparseLdl {
         }
         let mut guard = self.work.lock().unwrap_or_else(PoisonError::into_inner);
         let w = &mut *guard;
-        let ldlt = LdltRef::new(&self.symbolic, &self.l_val);
+        let ldlt = self
+            .up
+            .is_none()
+            .then(|| LdltRef::new(&self.symbolic, &self.l_val));
         for (i, &old) in self.perm_fwd.iter().enumerate() {
             w.b[i] = rhs[old];
         }
         w.x.copy_from_slice(&w.b);
-        ldlt.solve_in_place_with_conj(
-            Conj::No,
-            MatMut::from_column_major_slice_mut(&mut w.x, dim, 1),
-            Par::Seq,
-            MemStack::new(&mut w.mem),
-        );
+        self.solve_factored(&ldlt, &mut w.x, &mut w.mem);
         if self.refine_steps > 0 {
             let b_norm = w.b.iter().fold(0.0f64, |s, v| s.max(v.abs()));
             let mut r_norm = self.residual(&w.x, &w.b, &mut w.r);
@@ -565,12 +600,7 @@ impl KktBackend for SparseLdl {
                     break;
                 }
                 // Correction d = K⁻¹ r (in w.r), tentatively applied.
-                ldlt.solve_in_place_with_conj(
-                    Conj::No,
-                    MatMut::from_column_major_slice_mut(&mut w.r, dim, 1),
-                    Par::Seq,
-                    MemStack::new(&mut w.mem),
-                );
+                self.solve_factored(&ldlt, &mut w.r, &mut w.mem);
                 w.x.iter_mut().zip(&w.r).for_each(|(x, d)| *x += d);
                 let new_norm = self.residual(&w.x, &w.b, &mut w.r2);
                 if new_norm < r_norm {
@@ -687,9 +717,9 @@ mod tests {
         check_against_dense(SupernodalThreshold::FORCE_SUPERNODAL, true);
     }
 
-    /// An exact zero pivot stops faer; the pivots before it keep their signs and the rest
-    /// count as zero. The two kernels report the failing column differently (1-based in the
-    /// simplicial one, 0-based in the supernodal one): both are read right.
+    /// An exact zero pivot stops the factorisation; the pivots before it keep their signs and
+    /// the rest count as zero, on both paths (our simplicial kernel and faer's supernodal
+    /// one).
     #[test]
     fn exact_zero_pivot_position_on_both_paths() {
         let p = KktPattern {

@@ -1,0 +1,278 @@
+//! Simplicial up-looking `LDLᵀ` (Davis, *Direct Methods for Sparse Linear Systems*, §4.4;
+//! the algorithm of his LDL package) with the row patterns of `L` computed once.
+//!
+//! faer's simplicial numeric `LDLᵀ` recomputes the pattern of each row of `L` from the
+//! elimination tree (`ereach`) at every factorisation. Small, very sparse KKT systems (the
+//! SICNav MPC: dimension 464, 3.9k nonzeros in `L`) spend a good part of the factorisation
+//! there. [`UpLooking::new`] computes the elimination tree, the row patterns and, for every
+//! entry `L_ki`, its position in the column-compressed storage of `L` once; the numeric
+//! factorisation is then only the floating-point work.
+//!
+//! The factorisation is of an already permuted matrix given as its upper triangle in
+//! compressed-column form (column `k` holds the rows `i ≤ k`, sorted), with 1×1 pivots in
+//! the fixed order and no regularisation. It stops at the first pivot that is exactly zero or
+//! not finite (as faer's kernel does), reporting how many pivots were completed.
+
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
+
+/// No parent in the elimination tree.
+const NONE: usize = usize::MAX;
+
+/// The up-looking `LDLᵀ` of one pattern: structure, values and workspace.
+#[derive(Debug, Clone)]
+pub(super) struct UpLooking {
+    dim: usize,
+    /// Column pointers of the strictly lower triangle of `L`.
+    l_col_ptr: Vec<usize>,
+    /// Row indices of `L` (ascending in each column).
+    l_row_idx: Vec<usize>,
+    /// Values of `L` (unit diagonal not stored).
+    l_val: Vec<f64>,
+    /// Pivots `D`.
+    d: Vec<f64>,
+    /// Row `k` of `L`: entries `row_ptr[k]..row_ptr[k + 1]` of `row_col` / `row_slot`.
+    row_ptr: Vec<usize>,
+    /// Columns `i < k` of the entries of row `k` of `L`, ascending.
+    row_col: Vec<usize>,
+    /// Position in `l_val` of each entry of `row_col`.
+    row_slot: Vec<usize>,
+    /// Dense work vector of the factorisation (zero between rows).
+    y: Vec<f64>,
+}
+
+impl UpLooking {
+    /// The structure of `L` for the upper-triangle pattern `a` (square, sorted rows, no
+    /// duplicates, rows `≤` column in every column).
+    pub(super) fn new(a: &SymbolicSparseColMat<usize>) -> Self {
+        let dim = a.ncols();
+        let a = a.as_ref();
+        // Elimination tree (Liu's algorithm with path compression).
+        let mut parent = vec![NONE; dim];
+        let mut ancestor = vec![NONE; dim];
+        for k in 0..dim {
+            for i in a.row_idx_of_col(k) {
+                let mut r = i;
+                while r < k {
+                    let next = ancestor[r];
+                    ancestor[r] = k;
+                    if next == NONE {
+                        parent[r] = k;
+                        break;
+                    }
+                    r = next;
+                }
+            }
+        }
+        // Row patterns: the etree paths from the nonzeros of A(:, k) up to k.
+        let mut mark = vec![NONE; dim];
+        let mut row_ptr = Vec::with_capacity(dim + 1);
+        row_ptr.push(0);
+        let mut row_col = Vec::new();
+        let mut counts = vec![0usize; dim];
+        for k in 0..dim {
+            mark[k] = k;
+            let start = row_col.len();
+            for i in a.row_idx_of_col(k) {
+                let mut r = i;
+                while r < k && mark[r] != k {
+                    mark[r] = k;
+                    row_col.push(r);
+                    counts[r] += 1;
+                    r = parent[r];
+                }
+            }
+            // Any order in which every column comes after the columns that update it is
+            // valid; updates go from lower to higher indices, so ascending is one.
+            row_col[start..].sort_unstable();
+            row_ptr.push(row_col.len());
+        }
+        let mut l_col_ptr = vec![0usize; dim + 1];
+        for i in 0..dim {
+            l_col_ptr[i + 1] = l_col_ptr[i] + counts[i];
+        }
+        let mut next = l_col_ptr[..dim].to_vec();
+        let mut l_row_idx = vec![0usize; row_col.len()];
+        let mut row_slot = vec![0usize; row_col.len()];
+        for k in 0..dim {
+            for e in row_ptr[k]..row_ptr[k + 1] {
+                let i = row_col[e];
+                let s = next[i];
+                next[i] += 1;
+                l_row_idx[s] = k;
+                row_slot[e] = s;
+            }
+        }
+        UpLooking {
+            dim,
+            l_val: vec![0.0; l_row_idx.len()],
+            l_col_ptr,
+            l_row_idx,
+            d: vec![0.0; dim],
+            row_ptr,
+            row_col,
+            row_slot,
+            y: vec![0.0; dim],
+        }
+    }
+
+    /// Nonzeros of `L`, diagonal included.
+    pub(super) fn nnz(&self) -> usize {
+        self.l_row_idx.len() + self.dim
+    }
+
+    /// The pivots `D` (valid up to the number of completed pivots of the last `factor`).
+    pub(super) fn pivots(&self) -> &[f64] {
+        &self.d
+    }
+
+    /// Numeric factorisation of `a` (the pattern given to [`UpLooking::new`], compressed:
+    /// no separate column lengths). Returns the
+    /// number of pivots completed: `dim`, or the index of the first pivot that is exactly
+    /// zero or not finite (it and the later ones are not computed).
+    pub(super) fn factor(&mut self, a: SparseColMatRef<'_, usize, f64>) -> usize {
+        let y = &mut self.y;
+        y.iter_mut().for_each(|v| *v = 0.0);
+        let (col_ptr, row_idx, val) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
+        for k in 0..self.dim {
+            let range = col_ptr[k]..col_ptr[k + 1];
+            for (&i, &v) in row_idx[range.clone()].iter().zip(&val[range]) {
+                y[i] += v;
+            }
+            let mut dk = y[k];
+            y[k] = 0.0;
+            for e in self.row_ptr[k]..self.row_ptr[k + 1] {
+                let (i, s) = (self.row_col[e], self.row_slot[e]);
+                let yi = y[i];
+                y[i] = 0.0;
+                // Entries of column i above row k (all computed, rows in k's pattern).
+                let (rows, vals) = (
+                    &self.l_row_idx[self.l_col_ptr[i]..s],
+                    &self.l_val[self.l_col_ptr[i]..s],
+                );
+                for (&r, &l) in rows.iter().zip(vals) {
+                    y[r] -= l * yi;
+                }
+                let lki = yi / self.d[i];
+                self.l_val[s] = lki;
+                dk -= lki * yi;
+            }
+            if dk == 0.0 || !dk.is_finite() {
+                return k;
+            }
+            self.d[k] = dk;
+        }
+        self.dim
+    }
+
+    /// Solves `L D Lᵀ x = b` in place (after a complete factorisation).
+    pub(super) fn solve_in_place(&self, x: &mut [f64]) {
+        for j in 0..self.dim {
+            let xj = x[j];
+            if xj != 0.0 {
+                let range = self.l_col_ptr[j]..self.l_col_ptr[j + 1];
+                for (&r, &l) in self.l_row_idx[range.clone()].iter().zip(&self.l_val[range]) {
+                    x[r] -= l * xj;
+                }
+            }
+        }
+        for (v, d) in x.iter_mut().zip(&self.d) {
+            *v /= d;
+        }
+        for j in (0..self.dim).rev() {
+            let range = self.l_col_ptr[j]..self.l_col_ptr[j + 1];
+            let mut acc = x[j];
+            for (&r, &l) in self.l_row_idx[range.clone()].iter().zip(&self.l_val[range]) {
+                acc -= l * x[r];
+            }
+            x[j] = acc;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Upper triangle (CSC) of a random sparse symmetric matrix with a dominant diagonal of
+    /// mixed signs (quasi-definite), deterministic.
+    fn matrix(dim: usize, seed: u64) -> (SymbolicSparseColMat<usize>, Vec<f64>, Vec<Vec<f64>>) {
+        let mut s = seed;
+        let mut rnd = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut dense = vec![vec![0.0; dim]; dim];
+        for j in 0..dim {
+            for i in 0..j {
+                if rnd() < 0.15 {
+                    let v = rnd() - 0.5;
+                    dense[i][j] = v;
+                    dense[j][i] = v;
+                }
+            }
+            dense[j][j] = if j % 3 == 2 { -4.0 } else { 4.0 } + rnd();
+        }
+        let mut col_ptr = vec![0];
+        let (mut rows, mut vals) = (Vec::new(), Vec::new());
+        for j in 0..dim {
+            for i in 0..=j {
+                if dense[i][j] != 0.0 {
+                    rows.push(i);
+                    vals.push(dense[i][j]);
+                }
+            }
+            col_ptr.push(rows.len());
+        }
+        (
+            SymbolicSparseColMat::new_checked(dim, dim, col_ptr, None, rows),
+            vals,
+            dense,
+        )
+    }
+
+    #[test]
+    fn factors_and_solves_random_quasi_definite_systems() {
+        for (dim, seed) in [(1, 1), (7, 2), (40, 3), (120, 4)] {
+            let (sym, vals, dense) = matrix(dim, seed);
+            let mut f = UpLooking::new(&sym);
+            let a = SparseColMatRef::new(sym.as_ref(), &vals);
+            assert_eq!(f.factor(a), dim);
+            let negative = f.pivots().iter().filter(|&&d| d < 0.0).count();
+            assert_eq!(negative, (0..dim).filter(|j| j % 3 == 2).count());
+            let b: Vec<f64> = (0..dim).map(|i| (i as f64 * 0.37).sin()).collect();
+            let mut x = b.clone();
+            f.solve_in_place(&mut x);
+            for i in 0..dim {
+                let ax: f64 = (0..dim).map(|j| dense[i][j] * x[j]).sum();
+                assert!(
+                    (ax - b[i]).abs() < 1e-12,
+                    "dim {dim} row {i}: {ax} vs {}",
+                    b[i]
+                );
+            }
+            // Refactoring with other values of the same pattern.
+            let vals2: Vec<f64> = vals.iter().map(|v| 2.0 * v).collect();
+            let a2 = SparseColMatRef::new(sym.as_ref(), &vals2);
+            assert_eq!(f.factor(a2), dim);
+            let mut x2 = b.clone();
+            f.solve_in_place(&mut x2);
+            for (u, v) in x.iter().zip(&x2) {
+                assert!((u - 2.0 * v).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn stops_at_an_exact_zero_pivot() {
+        let sym = SymbolicSparseColMat::new_checked(3, 3, vec![0, 1, 3, 4], None, vec![0, 0, 1, 2]);
+        // [[1, 1, 0], [1, 1, 0], [0, 0, 2]]: the second pivot is 1 − 1 = 0.
+        let vals = [1.0, 1.0, 1.0, 2.0];
+        let mut f = UpLooking::new(&sym);
+        assert_eq!(f.factor(SparseColMatRef::new(sym.as_ref(), &vals)), 1);
+        let nan = [1.0, f64::NAN, 1.0, 2.0];
+        assert_eq!(f.factor(SparseColMatRef::new(sym.as_ref(), &nan)), 1);
+        assert_eq!(f.nnz(), 4);
+    }
+}
