@@ -31,19 +31,39 @@ struct Side {
     bound: f64,
 }
 
-fn resolve(p: &dyn Nlp, s: ComplementaritySide, k: usize) -> Result<Side, SolverError> {
-    let (n, m) = (p.num_vars(), p.num_cons());
+/// Variable and constraint bounds of a problem, read once for resolving its pairs.
+struct Bounds {
+    n: usize,
+    m: usize,
+    xl: Vec<f64>,
+    xu: Vec<f64>,
+    cl: Vec<f64>,
+    cu: Vec<f64>,
+}
+
+impl Bounds {
+    fn of(p: &dyn Nlp) -> Self {
+        let (n, m) = (p.num_vars(), p.num_cons());
+        let (mut xl, mut xu) = (vec![0.0; n], vec![0.0; n]);
+        p.variable_bounds(&mut xl, &mut xu);
+        let (mut cl, mut cu) = (vec![0.0; m], vec![0.0; m]);
+        p.constraint_bounds(&mut cl, &mut cu);
+        Bounds {
+            n,
+            m,
+            xl,
+            xu,
+            cl,
+            cu,
+        }
+    }
+}
+
+fn resolve(b: &Bounds, s: ComplementaritySide, k: usize) -> Result<Side, SolverError> {
+    let (n, m) = (b.n, b.m);
     let (lower, upper) = match s {
-        ComplementaritySide::Variable(j) if j < n => {
-            let (mut l, mut u) = (vec![0.0; n], vec![0.0; n]);
-            p.variable_bounds(&mut l, &mut u);
-            (l[j], u[j])
-        }
-        ComplementaritySide::Constraint(i) if i < m => {
-            let (mut l, mut u) = (vec![0.0; m], vec![0.0; m]);
-            p.constraint_bounds(&mut l, &mut u);
-            (l[i], u[i])
-        }
+        ComplementaritySide::Variable(j) if j < n => (b.xl[j], b.xu[j]),
+        ComplementaritySide::Constraint(i) if i < m => (b.cl[i], b.cu[i]),
         _ => {
             return Err(SolverError::Complementarity {
                 index: k,
@@ -80,9 +100,10 @@ pub fn complementarity_violation(
 ) -> f64 {
     let mut c = vec![0.0; p.num_cons()];
     p.constraints(x, &mut c);
+    let bounds = Bounds::of(p);
     let mut worst = 0.0f64;
     for (k, pair) in pairs.iter().enumerate() {
-        let (Ok(a), Ok(b)) = (resolve(p, pair.a, k), resolve(p, pair.b, k)) else {
+        let (Ok(a), Ok(b)) = (resolve(&bounds, pair.a, k), resolve(&bounds, pair.b, k)) else {
             return f64::INFINITY;
         };
         let value = |s: &Side| {
@@ -178,15 +199,13 @@ impl<'a> MpccNlp<'a> {
     ) -> Result<Self, SolverError> {
         let (nb, m) = (base.num_vars(), base.num_cons());
         let n = nb + 2 * mixed.len();
+        let bounds = Bounds::of(base);
         let mut resolved = pairs
             .iter()
             .enumerate()
-            .map(|(k, p)| Ok((resolve(base, p.a, k)?, resolve(base, p.b, k)?)))
+            .map(|(k, p)| Ok((resolve(&bounds, p.a, k)?, resolve(&bounds, p.b, k)?)))
             .collect::<Result<Vec<_>, SolverError>>()?;
-        let (mut xl, mut xu) = (vec![0.0; nb], vec![0.0; nb]);
-        base.variable_bounds(&mut xl, &mut xu);
-        let (mut cl, mut cu) = (vec![0.0; m], vec![0.0; m]);
-        base.constraint_bounds(&mut cl, &mut cu);
+        let Bounds { xl, xu, cl, cu, .. } = bounds;
         for (k, mc) in mixed.iter().enumerate() {
             let (j, i) = (mc.variable, mc.constraint);
             let index = pairs.len() + k;
