@@ -190,10 +190,9 @@ struct AgentCoordinates {
     va: [f64; 2],
     /// Combined radius.
     radius: f64,
-    /// Per input `θ_t`: its entries `(k, ∂φ_k/∂θ_t)` (at most two), `φ = (r, w, v_A)`.
+    /// Per input `θ_t`: its entries `(k, ∂φ_k/∂θ_t)` (at most two, a single one padded with
+    /// `(0, 0.0)`), `φ = (r, w, v_A)`.
     cols: [[(usize, f64); 2]; MAX_THETA],
-    /// Number of entries of each column.
-    counts: [usize; MAX_THETA],
     /// Number of inputs `θ`.
     arity: usize,
     /// `(k, t, s, ∂²φ_k/∂θ_t∂θ_s)` with `t ≠ s` (each unordered pair once).
@@ -211,14 +210,14 @@ impl AgentCoordinates {
             va,
             radius: 0.0,
             cols: [[(0, 0.0); 2]; MAX_THETA],
-            counts: [0; MAX_THETA],
             arity: 0,
             second: [(0, 0, 0, 0.0); 2],
             n_second: 0,
         };
+        let mut counts = [0usize; MAX_THETA];
         let mut col = |t: usize, k: usize, v: f64| {
-            c.cols[t][c.counts[t]] = (k, v);
-            c.counts[t] += 1;
+            c.cols[t][counts[t]] = (k, v);
+            counts[t] += 1;
         };
         // p_A, v_A.
         col(0, 0, -1.0);
@@ -286,30 +285,43 @@ impl AgentCoordinates {
     /// `∇_θ F = Dᵀ g` for a φ-gradient `g`.
     fn gradient(&self, g: &[f64; 6], out: &mut [f64; MAX_THETA]) {
         for t in 0..self.arity {
-            out[t] = self.cols[t][..self.counts[t]]
-                .iter()
-                .map(|&(k, d)| d * g[k])
-                .sum();
+            let [(a0, c0), (a1, c1)] = self.cols[t];
+            out[t] = c0 * g[a0] + c1 * g[a1];
         }
     }
 
-    /// `∇²_θ F = Dᵀ h D + Σ_k g_k ∇²_θ φ_k` for a φ-gradient `g` and φ-Hessian `h`.
-    fn hessian(&self, g: &[f64; 6], h: &[[f64; 6]; 6], out: &mut [[f64; MAX_THETA]; MAX_THETA]) {
+    /// `∇²_θ F = Dᵀ h D + Σ_k g_k ∇²_θ φ_k` for a φ-gradient `g` and φ-Hessian `h`, for the
+    /// three outputs `n_x`, `n_y`, `b` at once (they share `D`). Columns with a single entry
+    /// are padded with a zero coefficient, so every entry is the same four products.
+    fn hessians(
+        &self,
+        g: [&[f64; 6]; 3],
+        h: [&[[f64; 6]; 6]; 3],
+        out: [&mut [[f64; MAX_THETA]; MAX_THETA]; 3],
+    ) {
+        let [o0, o1, o2] = out;
         for t in 0..self.arity {
+            let [(a0, c0), (a1, c1)] = self.cols[t];
             for s in 0..=t {
-                let mut v = 0.0;
-                for &(a, da) in &self.cols[t][..self.counts[t]] {
-                    for &(b, db) in &self.cols[s][..self.counts[s]] {
-                        v += da * db * h[a][b];
-                    }
-                }
-                out[t][s] = v;
-                out[s][t] = v;
+                let [(b0, d0), (b1, d1)] = self.cols[s];
+                let (w00, w01, w10, w11) = (c0 * d0, c0 * d1, c1 * d0, c1 * d1);
+                let entry = |m: &[[f64; 6]; 6]| {
+                    w00 * m[a0][b0] + w01 * m[a0][b1] + w10 * m[a1][b0] + w11 * m[a1][b1]
+                };
+                let (v0, v1, v2) = (entry(h[0]), entry(h[1]), entry(h[2]));
+                o0[t][s] = v0;
+                o0[s][t] = v0;
+                o1[t][s] = v1;
+                o1[s][t] = v1;
+                o2[t][s] = v2;
+                o2[s][t] = v2;
             }
         }
         for &(k, t, s, d) in &self.second[..self.n_second] {
-            out[t][s] += g[k] * d;
-            out[s][t] += g[k] * d;
+            for (o, gi) in [&mut *o0, &mut *o1, &mut *o2].into_iter().zip(g) {
+                o[t][s] += gi[k] * d;
+                o[s][t] += gi[k] * d;
+            }
         }
     }
 }
@@ -321,34 +333,37 @@ fn agent_jet(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
     let (line, invalid) = c.line(q, p);
     let n = line.normal();
     let mut jet = empty_jet([n.x.re, n.y.re]);
-    let mut g = [0.0; 6];
-    let mut h = [[0.0; 6]; 6];
+    // φ-gradients and φ-Hessians of n_x, n_y (functions of q alone) and b.
+    let mut g = [[0.0; 6]; 3];
+    let mut h = [[[0.0; 6]; 6]; 3];
     for (comp, nc) in [n.x, n.y].iter().enumerate() {
-        g[..4].copy_from_slice(&nc.du);
+        g[comp][..4].copy_from_slice(&nc.du);
         for a in 0..4 {
-            h[a][..4].copy_from_slice(&nc.hess[a]);
+            h[comp][a][..4].copy_from_slice(&nc.hess[a]);
         }
-        c.gradient(&g, &mut jet.dn[comp]);
-        c.hessian(&g, &h, &mut jet.hn[comp]);
     }
     if !invalid {
         // b = n(q)·P(q) with v_A held constant, plus the v_A terms: ∂b/∂v_A = n,
-        // ∂²b/∂v_A∂q = ∂n/∂q, ∂²b/∂v_A² = 0.
+        // ∂²b/∂v_A∂q = ∂n/∂q, ∂²b/∂v_A² = 0. (Invalidated: b = −1.15ρ, derivatives zero.)
         let b = n.dot(line.point);
-        g[..4].copy_from_slice(&b.du);
-        g[4] = n.x.re;
-        g[5] = n.y.re;
-        h = [[0.0; 6]; 6];
+        g[2][..4].copy_from_slice(&b.du);
+        g[2][4] = n.x.re;
+        g[2][5] = n.y.re;
         for a in 0..4 {
-            h[a][..4].copy_from_slice(&b.hess[a]);
-            h[4][a] = n.x.du[a];
-            h[a][4] = n.x.du[a];
-            h[5][a] = n.y.du[a];
-            h[a][5] = n.y.du[a];
+            h[2][a][..4].copy_from_slice(&b.hess[a]);
+            h[2][4][a] = n.x.du[a];
+            h[2][a][4] = n.x.du[a];
+            h[2][5][a] = n.y.du[a];
+            h[2][a][5] = n.y.du[a];
         }
-        c.gradient(&g, &mut jet.db);
-        c.hessian(&g, &h, &mut jet.hb);
     }
+    let LineJet { dn, db, hn, hb, .. } = &mut jet;
+    let [dn0, dn1] = dn;
+    c.gradient(&g[0], dn0);
+    c.gradient(&g[1], dn1);
+    c.gradient(&g[2], db);
+    let [hn0, hn1] = hn;
+    c.hessians([&g[0], &g[1], &g[2]], [&h[0], &h[1], &h[2]], [hn0, hn1, hb]);
     jet
 }
 
