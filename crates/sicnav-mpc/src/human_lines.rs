@@ -284,9 +284,8 @@ impl AgentCoordinates {
 
     /// `∇_θ F = Dᵀ g` for a φ-gradient `g`.
     fn gradient(&self, g: &[f64; 6], out: &mut [f64; MAX_THETA]) {
-        for t in 0..self.arity {
-            let [(a0, c0), (a1, c1)] = self.cols[t];
-            out[t] = c0 * g[a0] + c1 * g[a1];
+        for (o, &[(a0, c0), (a1, c1)]) in out.iter_mut().zip(&self.cols).take(self.arity) {
+            *o = c0 * g[a0] + c1 * g[a1];
         }
     }
 
@@ -327,6 +326,7 @@ impl AgentCoordinates {
 }
 
 /// Jet of an agent line (see [`AgentCoordinates`]).
+#[allow(clippy::needless_range_loop)] // `a` indexes the q block of several matrices
 fn agent_jet(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
     let c = AgentCoordinates::new(kind, th, p);
     let q: [Dual2<4>; 4] = std::array::from_fn(|i| Dual2::variable(c.q[i], i));
