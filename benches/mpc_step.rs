@@ -1,7 +1,8 @@
 //! One MPC planning call on observations recorded from closed-loop episodes, warm-started as in
 //! use (issue 6 "Speed").
 //!
-//! For each planner (`mpc-cvmm`, `sicnav-cvg`) and each horizon (N = 4 reference, N = 8 paper)
+//! For each planner (`mpc-cvmm`, `sicnav-cvg`, `sicnav-jmid` with 15 joint samples) and each
+//! horizon (N = 4 reference, N = 8 paper)
 //! this records the observations of the first episodes of
 //! the reference corridor driven by the planner itself, then times `Planner::plan` over the
 //! recorded sequence in order (the planner keeps its previous solution between calls, so every
@@ -66,7 +67,7 @@ fn bench(c: &mut Criterion) {
         std::env::args().any(|a| a == "--test") || !std::env::args().any(|a| a == "--bench");
     let episodes = if quick { 1 } else { 10 };
     let mut group = c.benchmark_group("mpc_step");
-    let presets: [(&str, MpcConfig); 4] = [
+    let presets: [(&str, MpcConfig); 6] = [
         ("mpc-cvmm", MpcConfig::reference()),
         ("mpc-cvmm", MpcConfig::paper()),
         ("sicnav-cvg", MpcConfig::sicnav_cvg()),
@@ -75,6 +76,16 @@ fn bench(c: &mut Criterion) {
             MpcConfig {
                 horizon: 8,
                 ..MpcConfig::sicnav_cvg()
+            },
+        ),
+        // 15 joint samples (top 15 of 100 by the KDE) from the built-in noisy
+        // constant-velocity predictor; the prediction and KDE are inside the timed call.
+        ("sicnav-jmid", MpcConfig::sicnav_jmid()),
+        (
+            "sicnav-jmid",
+            MpcConfig {
+                horizon: 8,
+                ..MpcConfig::sicnav_jmid()
             },
         ),
     ];

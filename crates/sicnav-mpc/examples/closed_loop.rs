@@ -30,6 +30,19 @@ impl Planner for Recorder {
     fn plan(&mut self, o: &Observation) -> Action {
         let a = self.inner.plan(o);
         self.reports.push(self.inner.last_report().clone());
+        let r = self.inner.last_report();
+        if r.time > self.inner.config().time_budget.as_secs_f64() * 1.1 {
+            eprintln!(
+                "over budget at t {:.2}: {:.1} ms (solve {:.1} ms, {:?}, {} iterations, {} outer, decision {:?})",
+                o.time,
+                r.time * 1e3,
+                r.solve_time * 1e3,
+                r.status,
+                r.iterations,
+                r.outer,
+                r.decision
+            );
+        }
         if self.trace {
             let r = self.inner.last_report();
             let gaps: Vec<String> = o
