@@ -77,4 +77,13 @@ pub enum WeightsError {
         /// Where it happened.
         what: &'static str,
     },
+    /// A [`Predictor`](crate::Predictor) implemented elsewhere (e.g. a learned model) failed;
+    /// its own error, as text.
+    #[error("predictor {name} failed: {message}")]
+    Predictor {
+        /// The predictor.
+        name: &'static str,
+        /// Its error message.
+        message: String,
+    },
 }

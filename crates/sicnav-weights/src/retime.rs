@@ -10,8 +10,10 @@
 //! ```
 //!
 //! `n_m` is the longest model history that the caller's history covers (at least the current
-//! position). Velocities and the robot's history are passed through (the robot's resampled
-//! like the humans'). Log-weights and the weight form are the inner predictor's.
+//! position); a history shorter than one model step gets one position `p − Δt_m·v` in front
+//! when the velocities are known (the first control steps of an episode). Velocities and the
+//! robot's history are passed through (the robot's resampled like the humans'). Log-weights and
+//! the weight form are the inner predictor's.
 
 use crate::error::WeightsError;
 use crate::predictor::{History, Predictor};
@@ -87,7 +89,16 @@ impl<P: Predictor> Predictor for Retimed<P> {
         let humans = history
             .humans()
             .iter()
-            .map(|h| resample_history(h, dt, md))
+            .enumerate()
+            .map(|(i, h)| {
+                let mut r = resample_history(h, dt, md);
+                // Shorter than one model step: one step back at the current velocity.
+                if let (1, Some(v)) = (r.len(), history.velocities()) {
+                    let p = r[0];
+                    r.insert(0, [p[0] - md * v[i][0], p[1] - md * v[i][1]]);
+                }
+                r
+            })
             .collect();
         let mut resampled = History::new(humans, md, history.time())?;
         if let Some(v) = history.velocities() {
@@ -181,6 +192,26 @@ mod tests {
             assert!((p[0] - w).abs() < 1e-12, "{r:?}");
         }
         assert_eq!(resample_history(&track[5..], 0.25, 0.4), vec![[1.25, 0.0]]);
+    }
+
+    /// A one-position history with velocities is extended one model step back.
+    #[test]
+    fn one_frame_histories_are_extended_with_the_velocity() {
+        struct Probe(Vec<Vec<[f64; 2]>>);
+        impl Predictor for Probe {
+            fn predict(&mut self, h: &History) -> Result<Samples, WeightsError> {
+                self.0 = h.humans().to_vec();
+                ConstantVelocity::new(8).predict(h)
+            }
+        }
+        let h = History::new(vec![vec![[1.0, 2.0]]], 0.25, 0.0)
+            .and_then(|h| h.with_velocities(vec![[0.5, -1.0]]))
+            .expect("history");
+        let mut r = Retimed::new(Probe(Vec::new()), 0.4, 4).expect("ok");
+        r.predict(&h).expect("predict");
+        let seen = &r.inner.0[0];
+        assert_eq!(seen.len(), 2);
+        assert!((seen[0][0] - 0.8).abs() < 1e-12 && (seen[0][1] - 2.4).abs() < 1e-12);
     }
 
     /// A model horizon shorter than the requested one is an error, not an extrapolation.

@@ -181,6 +181,20 @@ impl DiffusionPredictor {
     }
 }
 
+/// The planner's interface ([`sicnav_weights::Predictor`]): [`DiffusionPredictor::predict_history`]
+/// without the robot as an agent. The history must be spaced 0.4 s (wrap the predictor in
+/// [`sicnav_weights::Retimed`] for another step); errors are reported as
+/// [`sicnav_weights::WeightsError::Predictor`] with the model's message.
+impl sicnav_weights::Predictor for DiffusionPredictor {
+    fn predict(&mut self, history: &History) -> Result<Samples, sicnav_weights::WeightsError> {
+        self.predict_history(history, false)
+            .map_err(|e| sicnav_weights::WeightsError::Predictor {
+                name: "diffusion",
+                message: e.to_string(),
+            })
+    }
+}
+
 /// A [`SceneInput`] from raw position histories (m, spaced Δt = 0.4 s, oldest first, the
 /// last at step `step`), one per human, with leak-free (backward-difference) states and
 /// neighbours among these humans (3 m, edge-weight ramp). Histories longer than 8 steps
