@@ -53,11 +53,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     });
     let model = DiffusionPredictor::load(&weights, 100, Sampler::Ddim { steps: 2, eta: 1.0 }, 0)?;
     let predictor = Retimed::new(model, sicnav_jmid::DT, 8)?;
-    let inner = MpcPlanner::with_predictor(
-        "sicnav-jmid",
-        MpcConfig::sicnav_jmid(),
-        Box::new(predictor),
-    )?;
+    let inner =
+        MpcPlanner::with_predictor("sicnav-jmid", MpcConfig::sicnav_jmid(), Box::new(predictor))?;
     let mut planner = Timed {
         inner,
         times: Vec::new(),
