@@ -72,11 +72,13 @@ pub enum GoalModel {
 pub struct SampleModel {
     /// Joint samples (JMID, one weight vector) or individual ones (iMID, one per human).
     pub form: WeightForm,
-    /// Samples drawn from the predictor per step (reference 100).
+    /// Samples drawn per step by the built-in predictor (reference 100; a custom predictor
+    /// chooses its own number).
     pub candidates: usize,
     /// Samples kept by the KDE top-k selection (reference 15).
     pub keep: usize,
-    /// Past positions handed to the predictor, the current one included (reference 6).
+    /// Past positions handed to the predictor, the current one included (reference 6), taken
+    /// from the simulator's per-human history.
     pub history: usize,
     /// KDE of the top-k selection (§4.3).
     pub kde: KdeConfig,

@@ -11,7 +11,7 @@
 //!
 //! # Rows
 //! 0–1. dynamics `p_A' − p_A − Δt v = 0`;
-//! 2–3. stationarity in `v`: `2(v − v_pref(p_A)) − Σ_j λ_j n_j + 2λ_vmax v + 2λ_acc (v − v_A) = 0`;
+//! 2–3. stationarity in `v`: `2(v − v_pref(g_A − p_A)) − Σ_j λ_j n_j + 2λ_vmax v + 2λ_acc (v − v_A) = 0`;
 //! 4.   stationarity in ξ (divided by σ): `200σξ − Σ_{agent j} λ_j − λ_ξ = 0`;
 //! 5.   stationarity in ξ2 (divided by σ): `100σξ2 − λ_acc − λ_ξ2 = 0`;
 //! 6+j. primal line rows `−n_j·v + b_j − σξ ≤ 0` (agents; walls without `σξ`);

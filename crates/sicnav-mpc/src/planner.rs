@@ -94,6 +94,9 @@ pub struct StepReport {
     pub size: [usize; 2],
     /// Independent check of the solution ([`crate::OrcaModel::verify`]).
     pub verification: Option<LowerLevelCheck>,
+    /// Why no MPC solution was attempted or kept, when an error stopped it (a failed
+    /// prediction, a solver set-up error); the fallback was applied.
+    pub error: Option<MpcError>,
 }
 
 /// The MPC planner.
@@ -114,8 +117,6 @@ pub struct MpcPlanner {
     /// Whether `predictor` was supplied by the user (else the built-in noisy constant
     /// velocity, re-seeded at every episode).
     custom_predictor: bool,
-    /// Past human positions (oldest first), at most `SampleModel::history` per human.
-    past: Vec<Vec<[f64; 2]>>,
 }
 
 impl std::fmt::Debug for MpcPlanner {
@@ -158,7 +159,6 @@ impl MpcPlanner {
             report: StepReport::default(),
             predictor: Self::default_predictor(&config),
             custom_predictor: false,
-            past: Vec::new(),
             config,
         }
     }
@@ -245,28 +245,25 @@ impl MpcPlanner {
         [r.position.x, r.position.y, s, c, v, w, 0.0, 0.0]
     }
 
-    /// Appends the observed human positions to the history (restarted when the number of
-    /// humans changes).
-    fn record(&mut self, obs: &Observation) {
-        let GoalModel::Samples(sm) = self.config.goals else {
-            return;
-        };
-        if self.past.len() != obs.humans.len() {
-            self.past = vec![Vec::new(); obs.humans.len()];
-        }
-        for (past, h) in self.past.iter_mut().zip(&obs.humans) {
-            past.push([h.position.x, h.position.y]);
-            if past.len() > sm.history {
-                past.remove(0);
-            }
-        }
-    }
-
     /// Samples for this step: the predictor's output on the history, reduced to the top-k by
     /// the KDE (§4.3).
     fn predict(&mut self, obs: &Observation, sm: &SampleModel) -> Result<SampleGoals, MpcError> {
         let err = |e: sicnav_weights::WeightsError| MpcError::Prediction(e.to_string());
-        let history = History::new(self.past.clone(), self.config.dt, obs.time)
+        // The last `history` positions of each human as the simulator recorded them (spaced
+        // by its step, warm-up included), the current one last.
+        let past = obs
+            .humans
+            .iter()
+            .map(|h| {
+                let from = h.history.len().saturating_sub(sm.history);
+                let mut p: Vec<[f64; 2]> = h.history[from..].iter().map(|v| [v.x, v.y]).collect();
+                if p.is_empty() {
+                    p.push([h.position.x, h.position.y]);
+                }
+                p
+            })
+            .collect();
+        let history = History::new(past, obs.time_step, obs.time)
             .and_then(|h| {
                 h.with_velocities(
                     obs.humans
@@ -288,13 +285,20 @@ impl MpcPlanner {
                 obs.humans.len()
             )));
         }
-        if raw.n_steps() < self.config.horizon || (raw.dt() - self.config.dt).abs() > 1e-9 {
+        let aligned = (raw.first_time() - (obs.time + self.config.dt)).abs() <= 1e-6;
+        if raw.n_steps() < self.config.horizon
+            || (raw.dt() - self.config.dt).abs() > 1e-9
+            || !aligned
+        {
             return Err(MpcError::Prediction(format!(
-                "samples of {} steps of {} s; the MPC needs at least {} steps of {} s",
+                "samples of {} steps of {} s from t = {} s; the MPC needs at least {} steps of \
+                 {} s from t = {} s",
                 raw.n_steps(),
                 raw.dt(),
+                raw.first_time(),
                 self.config.horizon,
-                self.config.dt
+                self.config.dt,
+                obs.time + self.config.dt
             )));
         }
         let top = match sm.form {
@@ -519,17 +523,15 @@ impl MpcPlanner {
             .as_ref()
             .is_none_or(|s| s.problem().layout() != layout);
         if needs_new {
-            let problem = MpcProblem::new(&self.config, data.clone());
+            let problem = MpcProblem::new(&self.config, data);
             self.solver = Some(
                 Solver::new(problem, settings.clone())
                     .map_err(|e| MpcError::Solver(e.to_string()))?,
             );
             self.previous = None;
+        } else if let Some(solver) = self.solver.as_mut() {
+            solver.problem_mut().set_data(data);
         }
-        let Some(solver) = self.solver.as_mut() else {
-            return Err(MpcError::Solver("no solver".into()));
-        };
-        solver.problem_mut().set_data(data);
         let shifted = self.previous.as_ref().map(|(z, _)| {
             let mut u: Vec<[f64; 2]> = (0..layout.horizon)
                 .map(|k| [z[layout.control(k)], z[layout.control(k) + 1]])
@@ -621,13 +623,12 @@ impl Planner for MpcPlanner {
         &self.name
     }
 
-    /// Starts an episode: forgets the previous plan, the history and the solver (whose
-    /// inertia-correction memory would otherwise carry over), and re-seeds the built-in
-    /// predictor, so that a reset planner plans exactly as a new one.
+    /// Starts an episode: forgets the previous plan and the solver (whose inertia-correction
+    /// memory would otherwise carry over), and re-seeds the built-in predictor, so that a
+    /// reset planner plans exactly as a new one (a custom predictor keeps its own state).
     fn reset(&mut self, _first: &Observation) {
         self.previous = None;
         self.solver = None;
-        self.past.clear();
         if !self.custom_predictor {
             self.predictor = Self::default_predictor(&self.config);
         }
@@ -644,8 +645,10 @@ impl Planner for MpcPlanner {
             self.previous = None;
             return Action { v: 0.0, omega: 0.0 };
         }
-        self.record(obs);
         let result = self.solve(obs, t0);
+        if let Err(e) = &result {
+            self.report.error = Some(e.clone());
+        }
         let action = match result {
             Ok(Some(z)) => {
                 self.report.decision = Decision::Mpc;

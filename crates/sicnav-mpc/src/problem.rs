@@ -277,19 +277,7 @@ pub struct SampleGoals {
 impl SampleGoals {
     /// The unweighted mean of every human's first predicted position (the stage-0 goals, §1.8).
     pub fn initial_goals(&self) -> Vec<[f64; 2]> {
-        let s = &self.samples;
-        let n = s.n_samples() as f64;
-        (0..s.n_humans())
-            .map(|i| {
-                let mut g = [0.0; 2];
-                for q in 0..s.n_samples() {
-                    let p = s.position(q, i, 0);
-                    g[0] += p[0] / n;
-                    g[1] += p[1] / n;
-                }
-                g
-            })
-            .collect()
+        self.samples.first_step_mean()
     }
 }
 
@@ -333,6 +321,11 @@ pub struct MpcProblem {
 
 impl MpcProblem {
     /// Builds the transcription for `data` (the number of humans and walls fixes the layout).
+    ///
+    /// # Panics
+    /// If `data.samples` (with the ORCA-KKT model and humans present) has fewer than `N`
+    /// steps or fewer humans than `data.separation` ([`MpcPlanner`](crate::MpcPlanner)
+    /// checks predictor output before it gets here).
     pub fn new(config: &MpcConfig, data: MpcData) -> Self {
         let layout = Layout::of(config, &data);
         let m = &config.orca;
@@ -387,12 +380,19 @@ impl MpcProblem {
     /// samples).
     ///
     /// # Panics
-    /// If the layout differs.
+    /// If the layout or the weight update's constants differ (the derivative structure
+    /// depends on them), or as [`MpcProblem::new`].
     pub fn set_data(&mut self, data: MpcData) {
         assert_eq!(
             Layout::of(&self.config, &data),
             self.layout,
             "layout changed (numbers of humans, walls or samples)"
+        );
+        let update = |d: &MpcData| d.samples.as_ref().map(|s| s.update);
+        assert_eq!(
+            update(&data),
+            update(&self.data),
+            "the weight update's constants changed"
         );
         self.data = data;
         self.build_rows();

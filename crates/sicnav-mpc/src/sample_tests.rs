@@ -3,7 +3,9 @@
 //! the whole NLP, and the warm start satisfying every equality.
 
 use sicnav_ipm::{check_derivatives, Nlp, NlpCallbacks};
-use sicnav_weights::update::{individual_update_with_derivatives, joint_update_with_derivatives};
+use sicnav_weights::update::{
+    individual_update_with_derivatives, joint_update_with_derivatives, update_samples,
+};
 use sicnav_weights::{SampleShape, Samples, Timing, UpdateConfig, WeightForm};
 
 use crate::config::MpcConfig;
@@ -306,9 +308,38 @@ fn warm_start_satisfies_every_sample_row() {
             }
             let check = crate::verify_lower_level(&p, &z);
             assert!(check.max_velocity_error < 1e-6, "{check:?}");
-            // The goals of stage 1 moved with the weights (not the stage-0 goals).
-            let g1 = [z[l.goal(1, 0)], z[l.goal(1, 0) + 1]];
-            assert!(g1.iter().all(|v| v.is_finite()));
+            // Alignment, against sicnav-weights' own chain of updates along the rolled-out
+            // positions with the slices of `Samples::stage_slices` (§4.2): update m compares the
+            // positions after stage m − 1 with slice m − 1 and takes its goals from slice m.
+            let sg = p.data().samples.clone().expect("samples");
+            let mut prior = sg.samples.clone();
+            let mut on_data_branch = 0;
+            for m in 1..l.horizon {
+                let (j_t, j_t1) = prior.stage_slices(m - 1, l.horizon).expect("slices");
+                let pos: Vec<[f64; 2]> = (0..l.humans)
+                    .map(|i| [z[l.human(m - 1, i)], z[l.human(m - 1, i) + 1]])
+                    .collect();
+                let (next, goals) =
+                    update_samples(&prior, j_t, j_t1, &pos, &sg.update).expect("update");
+                for set in 0..l.weight_sets() {
+                    for q in 0..l.samples {
+                        let want = next.log_weights_raw()[set * l.samples + q];
+                        let got = z[l.log_weights(m, set) + q];
+                        assert!((want - got).abs() < 1e-9, "m {m} set {set} q {q}");
+                        on_data_branch += usize::from(want > -15.0);
+                    }
+                }
+                for (i, g) in goals.iter().enumerate() {
+                    for c in 0..2 {
+                        assert!(
+                            (g[c] - z[l.goal(m, i) + c]).abs() < 1e-9,
+                            "goal m {m} i {i}"
+                        );
+                    }
+                }
+                prior = next;
+            }
+            assert!(on_data_branch > 0, "every weight on the floor");
             let blocks = p
                 .sample_blocks()
                 .iter()

@@ -5,7 +5,7 @@
 mod common;
 use common::first_observation;
 
-use sicnav_mpc::{planner, Decision, MpcConfig, MpcPlanner, PLANNER_NAMES};
+use sicnav_mpc::{planner, Decision, MpcConfig, MpcError, MpcPlanner, PLANNER_NAMES};
 use sicnav_sim::{run_episode, Planner, ScenarioConfig};
 use sicnav_weights::{ConstantVelocity, History, Predictor, Samples, WeightsError};
 
@@ -76,24 +76,49 @@ impl Predictor for Steps {
     }
 }
 
+/// Deterministic constant velocity for all but the last human (a model that drops one).
+struct DropsOne;
+
+impl Predictor for DropsOne {
+    fn predict(&mut self, history: &History) -> Result<Samples, WeightsError> {
+        let n = history.n_humans().saturating_sub(1);
+        let fewer = History::new(history.humans()[..n].to_vec(), history.dt(), history.time())?;
+        ConstantVelocity::new(8).predict(&fewer)
+    }
+}
+
 /// A user-supplied predictor drives the sample model; one with too short a horizon or the
-/// wrong number of humans is reported (the planner falls back, never panics).
+/// wrong number of humans is reported as `MpcError::Prediction` in the step report and the
+/// fallback is applied (never a panic).
 #[test]
 fn custom_predictors_are_used_and_checked() {
     let obs = first_observation(1);
+    assert!(obs.humans.len() >= 2);
     let config = slow(MpcConfig::sicnav_jmid());
+    // One deterministic sample: the KDE keeps it with weight 1.
     let mut good =
         MpcPlanner::with_predictor("jmid-cv", config.clone(), Box::new(Steps(8))).expect("ok");
     good.reset(&obs);
     good.plan(&obs);
     assert_eq!(good.last_report().decision, Decision::Mpc);
-    // One deterministic sample: the KDE keeps it with weight 1.
-    let mut short =
-        MpcPlanner::with_predictor("jmid-short", config.clone(), Box::new(Steps(2))).expect("ok");
-    short.reset(&obs);
-    let a = short.plan(&obs);
-    assert!(a.v.is_finite());
-    assert_ne!(short.last_report().decision, Decision::Mpc);
+    assert!(good.last_report().error.is_none());
+    let bad: [(&str, Box<dyn Predictor + Send>); 2] = [
+        ("short", Box::new(Steps(2))),
+        ("drops one", Box::new(DropsOne)),
+    ];
+    for (what, predictor) in bad {
+        let mut p = MpcPlanner::with_predictor(what, config.clone(), predictor).expect("ok");
+        p.reset(&obs);
+        let a = p.plan(&obs);
+        assert!(a.v.is_finite() && a.omega.is_finite());
+        let r = p.last_report();
+        assert_ne!(r.decision, Decision::Mpc, "{what}");
+        assert!(
+            matches!(r.error, Some(MpcError::Prediction(_))),
+            "{what}: {:?}",
+            r.error
+        );
+    }
     assert!(
         MpcPlanner::with_predictor("cvg", MpcConfig::sicnav_cvg(), Box::new(Steps(8))).is_err()
     );
@@ -121,7 +146,7 @@ fn sample_planners_reach_the_goal_in_the_corridor() {
     }
 }
 
-/// Two episodes with one planner give the actions of two new planners: `reset` forgets the
+/// Episodes with one planner give the actions of new planners: `reset` forgets the
 /// plan, the history, the solver state and re-seeds the built-in predictor. The budget is
 /// generous so that no solve is cut by the clock.
 #[test]
@@ -129,6 +154,8 @@ fn a_reset_planner_plans_as_a_new_one() {
     let scenario = ScenarioConfig::reference();
     let config = slow(MpcConfig::sicnav_jmid());
     let mut reused = MpcPlanner::new("jmid", config.clone()).expect("config");
+    // A first episode, so that every compared one starts from a used planner.
+    run_episode(&scenario, 3, &mut reused as &mut dyn Planner).expect("run");
     for seed in [4u64, 5] {
         let a = run_episode(&scenario, seed, &mut reused as &mut dyn Planner).expect("run");
         let mut fresh = MpcPlanner::new("jmid", config.clone()).expect("config");

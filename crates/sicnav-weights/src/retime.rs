@@ -108,6 +108,16 @@ impl<P: Predictor> Predictor for Retimed<P> {
             resampled = resampled.with_robot(resample_history(r, dt, md))?;
         }
         let raw = self.inner.predict(&resampled)?;
+        if raw.n_humans() != history.n_humans() {
+            return Err(WeightsError::ShapeMismatch {
+                what: "Retimed: humans predicted by the inner model",
+                expected: history.n_humans(),
+                got: raw.n_humans(),
+            });
+        }
+        if (raw.dt() - md).abs() > 1e-9 || (raw.first_time() - (history.time() + md)).abs() > 1e-6 {
+            return Err(WeightsError::InvalidTimeStep { dt: raw.dt() });
+        }
         let t_m = raw.n_steps();
         let horizon = self.steps as f64 * dt;
         if horizon > t_m as f64 * md + 1e-9 {
