@@ -6,8 +6,7 @@ use sicnav_ipm::{check_derivatives, Nlp, NlpCallbacks};
 
 use crate::config::MpcConfig;
 use crate::problem::{MpcData, MpcProblem};
-use crate::test_support::{random_point, smooth_around, Rng};
-use crate::warm_start::roll_out_humans;
+use crate::test_support::{random_point, smooth_around, standstill_warm_start, Rng};
 
 fn data(n: usize, rng: &mut Rng) -> MpcData {
     let states: Vec<[f64; 4]> = (0..3)
@@ -116,26 +115,13 @@ fn warm_start_satisfies_the_kkt_rows() {
         let p = MpcProblem::new(&config, data(4, &mut rng));
         let mut z = random_point(&p, &mut rng);
         let l = p.layout();
-        // A consistent robot trajectory: standing still at the initial state.
-        for k in 0..l.horizon {
-            z[l.control(k)] = 0.0;
-            z[l.control(k) + 1] = 0.0;
-            let s = l.state_after(k);
-            z[s..s + 8].copy_from_slice(&[0.1, -0.5, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
-        }
-        assert_eq!(roll_out_humans(&p, &mut z), 0);
-        let mut c = vec![0.0; p.num_cons()];
-        p.constraints(&z, &mut c);
-        let (mut lo, mut hi) = (vec![0.0; c.len()], vec![0.0; c.len()]);
-        p.constraint_bounds(&mut lo, &mut hi);
+        let violation = standstill_warm_start(&p, &mut z);
         let first = l.kkt_row(0, 0);
-        for r in first..c.len() {
-            let v = (lo[r] - c[r]).max(c[r] - hi[r]);
+        for (r, &v) in violation.iter().enumerate().skip(first) {
             assert!(
                 v < 1e-4,
-                "row {r} (local {}): {}",
-                (r - first) % l.kkt_rows(),
-                c[r]
+                "row {r} (local {}): violation {v}",
+                (r - first) % l.kkt_rows()
             );
         }
         let cp = p.complementarity_products(&z);

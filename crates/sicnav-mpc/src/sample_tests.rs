@@ -11,8 +11,7 @@ use sicnav_weights::{SampleShape, Samples, Timing, UpdateConfig, WeightForm};
 use crate::config::MpcConfig;
 use crate::problem::{MpcData, MpcProblem, SampleGoals};
 use crate::sample_rows::{SampleBlock, UpdateBlock};
-use crate::test_support::{random_point, smooth_around, Rng};
-use crate::warm_start::roll_out_humans;
+use crate::test_support::{random_point, smooth_around, standstill_warm_start, Rng};
 
 const S: usize = 15;
 const H: usize = 3;
@@ -287,24 +286,13 @@ fn warm_start_satisfies_every_sample_row() {
         for _ in 0..5 {
             let (p, mut z) = problem_and_point(&config, form, &mut rng);
             let l = p.layout();
-            for k in 0..l.horizon {
-                z[l.control(k)] = 0.0;
-                z[l.control(k) + 1] = 0.0;
-                let s = l.state_after(k);
-                z[s..s + 8].copy_from_slice(&[0.1, -0.5, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
-            }
-            assert_eq!(roll_out_humans(&p, &mut z), 0);
-            let mut c = vec![0.0; p.num_cons()];
-            p.constraints(&z, &mut c);
-            let (mut lo, mut hi) = (vec![0.0; c.len()], vec![0.0; c.len()]);
-            p.constraint_bounds(&mut lo, &mut hi);
+            let violation = standstill_warm_start(&p, &mut z);
             // Lower-level rows to Clarabel's accuracy (multipliers recovered from its duals),
             // the sample rows exactly.
             let first_sample = p.sample_blocks()[0].2;
-            for r in l.kkt_row(0, 0)..c.len() {
-                let v = (lo[r] - c[r]).max(c[r] - hi[r]);
+            for (r, &v) in violation.iter().enumerate().skip(l.kkt_row(0, 0)) {
                 let tol = if r < first_sample { 1e-3 } else { 1e-9 };
-                assert!(v < tol, "{form:?} row {r}: {}", c[r]);
+                assert!(v < tol, "{form:?} row {r}: violation {v}");
             }
             let check = crate::verify_lower_level(&p, &z);
             assert!(check.max_velocity_error < 1e-6, "{check:?}");

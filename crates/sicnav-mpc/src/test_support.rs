@@ -1,7 +1,10 @@
 //! Helpers shared by the transcription tests: a seeded generator, random points of the
 //! ORCA-KKT layout, and the test that a dense block is smooth around a point.
 
+use sicnav_ipm::{Nlp, NlpCallbacks};
+
 use crate::problem::MpcProblem;
+use crate::warm_start::roll_out_humans;
 
 /// A seeded linear congruential generator (reproducible test points).
 pub(crate) struct Rng(pub(crate) u64);
@@ -84,4 +87,25 @@ pub(crate) fn smooth_around(
         }
     }
     true
+}
+
+/// Sets a consistent robot trajectory in `z` (standing still at `(0.1, −0.5)`, heading +x),
+/// rolls the humans out along it with the warm start (every lower-level QP must solve) and
+/// returns each row's violation of its bounds at the result.
+pub(crate) fn standstill_warm_start(p: &MpcProblem, z: &mut [f64]) -> Vec<f64> {
+    let l = p.layout();
+    for k in 0..l.horizon {
+        z[l.control(k)] = 0.0;
+        z[l.control(k) + 1] = 0.0;
+        let s = l.state_after(k);
+        z[s..s + 8].copy_from_slice(&[0.1, -0.5, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    }
+    assert_eq!(roll_out_humans(p, z), 0, "a lower-level QP failed");
+    let mut c = vec![0.0; p.num_cons()];
+    p.constraints(z, &mut c);
+    let (mut lo, mut hi) = (vec![0.0; c.len()], vec![0.0; c.len()]);
+    p.constraint_bounds(&mut lo, &mut hi);
+    (0..c.len())
+        .map(|r| (lo[r] - c[r]).max(c[r] - hi[r]))
+        .collect()
 }
