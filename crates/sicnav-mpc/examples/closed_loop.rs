@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release -p sicnav-mpc --example closed_loop -- [planner] [episodes] [record.json]`
 //! (defaults `sicnav-cvg`, 10; env `FIRST=i` starts at episode i; `VERIFY`, `PENALTY`, `CTOL`,
-//! `SLACK_Z`, `SLACK_LIN`, `GOAL_H`, `HUMAN_VMAX`, `TURN_RATE`, `BUDGET_MS`, `TRACE=i` change the configuration or print episode i). With a third argument the observations are written there
+//! `SLACK_Z`, `SLACK_LIN`, `GOAL_H`, `HUMAN_VMAX`, `TURN_RATE`, `MAX_ITER`, `BUDGET_MS`, `TRACE=i` change the configuration or print episode i). With a third argument the observations are written there
 //! (one JSON line each: robot, goal, humans, walls) for offline solve-time measurements.
 
 use std::io::Write;
@@ -118,6 +118,9 @@ fn main() {
     }
     if let Ok(p) = std::env::var("TURN_RATE") {
         config.weights.turn_rate = p.parse().expect("TURN_RATE");
+    }
+    if let Ok(p) = std::env::var("MAX_ITER") {
+        config.max_iterations = p.parse().expect("MAX_ITER");
     }
     if let Ok(p) = std::env::var("BUDGET_MS") {
         config.time_budget = std::time::Duration::from_millis(p.parse().expect("BUDGET_MS"));
