@@ -255,10 +255,14 @@ impl MpcConfig {
         }
     }
 
-    /// SICNav-CVG: the reference configuration with the bilevel ORCA-KKT human model.
+    /// SICNav-CVG: the reference configuration with the bilevel ORCA-KKT human model, and
+    /// at most 50 interior-point iterations per solve (the reference acados'
+    /// `nlp_solver_max_iter`, §1.9): the solves that would run longer are the hard tail, which
+    /// the cap halves at unchanged closed-loop metrics (docs/mpc.md).
     pub fn sicnav_cvg() -> Self {
         MpcConfig {
             human_model: HumanModel::OrcaKkt,
+            max_iterations: 50,
             ..Self::reference()
         }
     }
