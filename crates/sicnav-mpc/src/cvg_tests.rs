@@ -5,37 +5,8 @@
 use sicnav_ipm::{check_derivatives, Nlp, NlpCallbacks};
 
 use crate::config::MpcConfig;
-use crate::problem::{MpcData, MpcProblem};
-use crate::test_support::{random_point, smooth_around, standstill_warm_start, Rng};
-
-fn data(n: usize, rng: &mut Rng) -> MpcData {
-    let states: Vec<[f64; 4]> = (0..3)
-        .map(|_| {
-            [
-                rng.uniform(-0.6, 0.6),
-                rng.uniform(-2.0, 2.0),
-                rng.uniform(-1.0, 1.0),
-                rng.uniform(-1.2, 1.2),
-            ]
-        })
-        .collect();
-    MpcData {
-        initial: [0.1, -0.5, 1.0, 0.0, 0.3, 0.1, 0.0, 0.0],
-        goal: [0.0, 1.0],
-        humans: vec![vec![[0.0, 0.0]; 3]; n],
-        human_goals: states
-            .iter()
-            .map(|s| [s[0] + 3.0 * s[2], s[1] + 3.0 * s[3]])
-            .collect(),
-        human_states: states,
-        separation: vec![0.47; 3],
-        walls: vec![
-            ([-0.875, -3.0], [-0.875, 3.0]),
-            ([0.875, -3.0], [0.875, 3.0]),
-        ],
-        samples: None,
-    }
-}
+use crate::problem::MpcProblem;
+use crate::test_support::{corridor_data, random_point, smooth_around, standstill_warm_start, Rng};
 
 /// Whether every lower-level row is smooth around `z` (no branch switch within ±δ).
 fn away_from_branches(p: &MpcProblem, z: &[f64]) -> bool {
@@ -72,7 +43,7 @@ fn derivatives_of_the_sicnav_cvg_transcription_match_finite_differences() {
         let mut tries = 0;
         while checked < 6 && tries < 200 {
             tries += 1;
-            let p = MpcProblem::new(&config, data(horizon, &mut rng));
+            let p = MpcProblem::new(&config, corridor_data(horizon, &mut rng));
             let z = random_point(&p, &mut rng);
             if !away_from_branches(&p, &z) {
                 continue;
@@ -95,7 +66,7 @@ fn derivatives_of_the_sicnav_cvg_transcription_match_finite_differences() {
 fn sizes_of_the_sicnav_cvg_transcription() {
     let config = MpcConfig::sicnav_cvg();
     let mut rng = Rng(1);
-    let p = MpcProblem::new(&config, data(4, &mut rng));
+    let p = MpcProblem::new(&config, corridor_data(4, &mut rng));
     let l = p.layout();
     assert!(l.lower_level);
     assert_eq!(l.lambdas(), 3 + 2 + 4);
@@ -112,7 +83,7 @@ fn warm_start_satisfies_the_kkt_rows() {
     let config = MpcConfig::sicnav_cvg();
     let mut rng = Rng(5);
     for _ in 0..10 {
-        let p = MpcProblem::new(&config, data(4, &mut rng));
+        let p = MpcProblem::new(&config, corridor_data(4, &mut rng));
         let mut z = random_point(&p, &mut rng);
         let l = p.layout();
         let violation = standstill_warm_start(&p, &mut z);

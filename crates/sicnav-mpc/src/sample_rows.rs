@@ -158,28 +158,39 @@ impl UpdateBlock {
         let max = u.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let lse = max + u.iter().map(|v| (v - max).exp()).sum::<f64>().ln();
         let logw: Vec<f64> = u.iter().map(|v| v - lse).collect();
+        let weights = self.goal_weights(&logw);
         let goals = (0..self.humans)
-            .map(|j| {
-                let mut g = [0.0; 2];
-                for (s, w) in logw.iter().enumerate() {
-                    let w = self.goal_weight(*w).0;
-                    let p = self.next[s * self.humans + j];
-                    g[0] += w * p[0];
-                    g[1] += w * p[1];
-                }
-                g
-            })
+            .map(|j| [self.goal_sum(&weights, j, 0), self.goal_sum(&weights, j, 1)])
             .collect();
         (logw, goals, lse)
     }
 
-    /// Goal-sum weight `max(exp(logw'_s), ε)` and whether its data branch is active.
-    fn goal_weight(&self, logw: f64) -> (f64, bool) {
-        let w = logw.exp();
-        match self.config.goal_weight_floor {
-            Some(eps) if w < eps => (eps, false),
-            _ => (w, true),
-        }
+    /// The goal-sum weights `max(exp(logw'_s), ε)` of the new log-weights `logw`, each with
+    /// whether its data branch is active.
+    fn goal_weights(&self, logw: &[f64]) -> Vec<(f64, bool)> {
+        logw.iter()
+            .map(|l| {
+                let w = l.exp();
+                match self.config.goal_weight_floor {
+                    Some(eps) if w < eps => (eps, false),
+                    _ => (w, true),
+                }
+            })
+            .collect()
+    }
+
+    /// `Σ_s w_s·ŝ_{s,j,c}(t+1)` for goal weights `weights`.
+    fn goal_sum(&self, weights: &[(f64, bool)], j: usize, c: usize) -> f64 {
+        weights
+            .iter()
+            .enumerate()
+            .map(|(s, (w, _))| w * self.next[s * self.humans + j][c])
+            .sum()
+    }
+
+    /// The new log-weights `logw'` in the local inputs `z`.
+    fn new_weights(&self, z: &[f64]) -> Vec<f64> {
+        (0..self.samples).map(|s| z[self.new_weight(s)]).collect()
     }
 
     /// Local inputs each row depends on.
@@ -226,14 +237,10 @@ impl UpdateBlock {
             norm += z[self.new_weight(s)].exp();
         }
         out[self.samples] = norm;
+        let weights = self.goal_weights(&self.new_weights(z));
         for j in 0..self.humans {
             for c in 0..2 {
-                let mut g = 0.0;
-                for s in 0..self.samples {
-                    g += self.goal_weight(z[self.new_weight(s)]).0
-                        * self.next[s * self.humans + j][c];
-                }
-                out[self.goal_row(j, c)] = z[self.goal(j, c)] - g;
+                out[self.goal_row(j, c)] = z[self.goal(j, c)] - self.goal_sum(&weights, j, c);
             }
         }
     }
@@ -265,13 +272,13 @@ impl UpdateBlock {
         for s in 0..self.samples {
             jac[self.samples * len + self.new_weight(s)] = z[self.new_weight(s)].exp();
         }
+        let weights = self.goal_weights(&self.new_weights(z));
         for j in 0..self.humans {
             for c in 0..2 {
                 let r = self.goal_row(j, c);
                 let row = &mut jac[r * len..(r + 1) * len];
                 row[self.goal(j, c)] = 1.0;
-                for s in 0..self.samples {
-                    let (w, active) = self.goal_weight(z[self.new_weight(s)]);
+                for (s, &(w, active)) in weights.iter().enumerate() {
                     if active {
                         row[self.new_weight(s)] = -w * self.next[s * self.humans + j][c];
                     }
@@ -298,10 +305,10 @@ impl UpdateBlock {
                 hess[i * len + i] = diag_p;
             }
         }
-        for s in 0..self.samples {
+        let weights = self.goal_weights(&self.new_weights(z));
+        for (s, &(w, active)) in weights.iter().enumerate() {
             let lw = z[self.new_weight(s)];
             let mut acc = mu[self.samples] * lw.exp();
-            let (w, active) = self.goal_weight(lw);
             if active {
                 for j in 0..self.humans {
                     for c in 0..2 {

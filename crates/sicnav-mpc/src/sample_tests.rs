@@ -11,7 +11,7 @@ use sicnav_weights::{SampleShape, Samples, Timing, UpdateConfig, WeightForm};
 use crate::config::MpcConfig;
 use crate::problem::{MpcData, MpcProblem, SampleGoals};
 use crate::sample_rows::{SampleBlock, UpdateBlock};
-use crate::test_support::{random_point, smooth_around, standstill_warm_start, Rng};
+use crate::test_support::{corridor_data, random_point, smooth_around, standstill_warm_start, Rng};
 
 const S: usize = 15;
 const H: usize = 3;
@@ -49,34 +49,16 @@ fn samples(
 }
 
 fn data(config: &MpcConfig, form: WeightForm, rng: &mut Rng) -> MpcData {
-    let states: Vec<[f64; 4]> = (0..H)
-        .map(|_| {
-            [
-                rng.uniform(-0.6, 0.6),
-                rng.uniform(-2.0, 2.0),
-                rng.uniform(-1.0, 1.0),
-                rng.uniform(-1.2, 1.2),
-            ]
-        })
-        .collect();
+    let mut d = corridor_data(config.horizon, rng);
+    let states = d.human_states.clone();
     let sg = SampleGoals {
         samples: samples(form, |i, _| [states[i][0], states[i][1]], 0.3, rng),
         update: UpdateConfig::reference(),
         near_predictions: true,
     };
-    MpcData {
-        initial: [0.1, -0.5, 1.0, 0.0, 0.3, 0.1, 0.0, 0.0],
-        goal: [0.0, 1.0],
-        humans: vec![vec![[0.0; 2]; H]; config.horizon],
-        human_goals: sg.initial_goals(),
-        human_states: states,
-        separation: vec![0.47; H],
-        walls: vec![
-            ([-0.875, -3.0], [-0.875, 3.0]),
-            ([0.875, -3.0], [0.875, 3.0]),
-        ],
-        samples: Some(sg),
-    }
+    d.human_goals = sg.initial_goals();
+    d.samples = Some(sg);
+    d
 }
 
 /// A random point (as in the CVG tests) whose samples are then re-drawn close to its human

@@ -3,7 +3,7 @@
 
 use sicnav_ipm::{Nlp, NlpCallbacks};
 
-use crate::problem::MpcProblem;
+use crate::problem::{MpcData, MpcProblem};
 use crate::warm_start::roll_out_humans;
 
 /// A seeded linear congruential generator (reproducible test points).
@@ -108,4 +108,36 @@ pub(crate) fn standstill_warm_start(p: &MpcProblem, z: &mut [f64]) -> Vec<f64> {
     (0..c.len())
         .map(|r| (lo[r] - c[r]).max(c[r] - hi[r]))
         .collect()
+}
+
+/// An `N`-stage problem's data in the reference corridor: the robot at `(0.1, −0.5)`, three
+/// humans with random states (positions in the corridor, speeds ≤ 1.6 m/s) and CVG goals, the
+/// two walls, no samples.
+pub(crate) fn corridor_data(n: usize, rng: &mut Rng) -> MpcData {
+    let states: Vec<[f64; 4]> = (0..3)
+        .map(|_| {
+            [
+                rng.uniform(-0.6, 0.6),
+                rng.uniform(-2.0, 2.0),
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-1.2, 1.2),
+            ]
+        })
+        .collect();
+    MpcData {
+        initial: [0.1, -0.5, 1.0, 0.0, 0.3, 0.1, 0.0, 0.0],
+        goal: [0.0, 1.0],
+        humans: vec![vec![[0.0, 0.0]; 3]; n],
+        human_goals: states
+            .iter()
+            .map(|s| [s[0] + 3.0 * s[2], s[1] + 3.0 * s[3]])
+            .collect(),
+        human_states: states,
+        separation: vec![0.47; 3],
+        walls: vec![
+            ([-0.875, -3.0], [-0.875, 3.0]),
+            ([0.875, -3.0], [0.875, 3.0]),
+        ],
+        samples: None,
+    }
 }
