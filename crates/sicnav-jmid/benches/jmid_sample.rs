@@ -3,6 +3,10 @@
 //! values). Run on one core: `RAYON_NUM_THREADS=1 cargo bench -p sicnav-jmid --bench
 //! jmid_sample`. Each iteration is one `TrajectoryPredictor::predict` call: encoder once
 //! per human, then the reverse chains, then integration to positions.
+//!
+//! The allocator is tuned as a sampling binary would do it
+//! ([`sicnav_jmid::malloc::retain_freed_memory`]); `JMID_DEFAULT_MALLOC=1` keeps glibc's
+//! defaults.
 
 use std::time::Duration;
 
@@ -31,6 +35,10 @@ fn three_humans() -> Vec<Vec<[f64; 2]>> {
 }
 
 fn bench(c: &mut Criterion) {
+    if std::env::var_os("JMID_DEFAULT_MALLOC").is_none() {
+        let tuned = sicnav_jmid::malloc::retain_freed_memory();
+        eprintln!("allocator tuned: {tuned}");
+    }
     let scene = match scene_from_positions(&three_humans(), 7) {
         Ok(s) => s,
         Err(e) => panic!("bench scene: {e}"),

@@ -6,7 +6,10 @@
 //!
 //! ```sh
 //! RAYON_NUM_THREADS=1 cargo run --profile bench -p sicnav-jmid --example sample_cpu_time
+//! RAYON_NUM_THREADS=1 cargo run --profile bench -p sicnav-jmid --example sample_cpu_time -- --default-malloc
 //! ```
+//! The allocator is tuned with [`sicnav_jmid::malloc::retain_freed_memory`] unless
+//! `--default-malloc` is given.
 //! Linux only (prints wall time alone elsewhere).
 
 use std::time::Instant;
@@ -27,6 +30,16 @@ fn thread_cpu_ns() -> Option<u64> {
 }
 
 fn main() -> Result<(), JmidError> {
+    let default_malloc = std::env::args().any(|a| a == "--default-malloc");
+    let tuned = !default_malloc && sicnav_jmid::malloc::retain_freed_memory();
+    println!(
+        "allocator: {}",
+        if tuned {
+            "tuned (retain_freed_memory)"
+        } else {
+            "default"
+        }
+    );
     let walk = |x0: f64, y0: f64, vx: f64, vy: f64| {
         (0..8)
             .map(|k| [x0 + vx * 0.4 * k as f64, y0 + vy * 0.4 * k as f64])

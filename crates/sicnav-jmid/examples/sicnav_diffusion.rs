@@ -46,6 +46,8 @@ impl Planner for Timed {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    // The planner samples every step: keep freed activation buffers (docs/jmid.md).
+    sicnav_jmid::malloc::retain_freed_memory();
     let args: Vec<String> = std::env::args().collect();
     let episodes: u64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(10);
     let weights = args.get(2).map(PathBuf::from).unwrap_or_else(|| {

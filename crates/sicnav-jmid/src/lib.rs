@@ -26,6 +26,7 @@ pub mod cv;
 pub mod derivative;
 mod error;
 pub mod eval;
+pub mod malloc;
 pub mod metrics;
 pub mod model;
 pub mod neighbours;

@@ -29,20 +29,26 @@ fn summary_adds_rows_for_the_weights_present() {
         Default::default(),
     )
     .unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_sicnav-jmid"))
-        .args(["summary", "--protocol", "leak-free", "--samples", "2"])
-        .arg("--weights-dir")
-        .arg(&dir)
-        .arg("--data")
-        .arg(common::data_dir())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8_lossy(&out.stdout);
+    let summary = |protocol: &str| {
+        let out = Command::new(env!("CARGO_BIN_EXE_sicnav-jmid"))
+            .args(["summary", "--protocol", protocol, "--samples", "2"])
+            .arg("--weights-dir")
+            .arg(&dir)
+            .arg("--data")
+            .arg(common::data_dir())
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    // Leak-free weights are not scored under the published protocol.
+    let text = summary("published");
+    assert!(!text.contains("| jmid"), "{text}");
+    let text = summary("leak-free");
     let rows: Vec<&str> = text
         .lines()
         .filter(|l| l.starts_with("| jmid-ddim2 |"))
@@ -52,4 +58,13 @@ fn summary_adds_rows_for_the_weights_present() {
     assert_eq!(rows[0].matches('–').count(), 5, "{}", rows[0]);
     assert!(!text.contains("| imid"), "{text}");
     assert!(text.contains("| cv-noise | SADE/SFDE |"), "{text}");
+    // Published-protocol weights are found under their own name.
+    std::fs::copy(
+        dir.join("eth/jmid.safetensors"),
+        dir.join("eth/jmid-published.safetensors"),
+    )
+    .unwrap();
+    let text = summary("published");
+    let rows = text.lines().filter(|l| l.starts_with("| jmid-ddim2 |"));
+    assert_eq!(rows.count(), 2, "{text}");
 }

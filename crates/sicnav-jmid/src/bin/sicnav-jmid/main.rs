@@ -118,8 +118,9 @@ struct SummaryArgs {
     /// Write all results as JSON here.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Folder with trained weights `<split>/<imid|jmid>.safetensors`; every one present
-    /// adds a row (evaluated with `--sampler/--steps/--eta`).
+    /// Folder with trained weights `<split>/<imid|jmid>.safetensors` (leak-free) and
+    /// `<split>/<imid|jmid>-published.safetensors`; every one present adds a row to its
+    /// protocol's table (evaluated with `--sampler/--steps/--eta`).
     #[arg(long)]
     weights_dir: Option<PathBuf>,
     #[command(flatten)]
@@ -181,6 +182,8 @@ impl From<ProtocolArg> for Protocol {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Training and sampling loops reuse large activation buffers (docs/jmid.md).
+    sicnav_jmid::malloc::retain_freed_memory();
     let result = match cli.command {
         Command::Eval(a) => run_eval::run(&a),
         Command::Summary(a) => summary::run(&a),

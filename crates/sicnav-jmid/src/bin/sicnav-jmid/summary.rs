@@ -1,6 +1,8 @@
 //! `sicnav-jmid summary`: a Table-I-style Markdown table over all splits: the CV models,
 //! and every trained diffusion model found as `<weights-dir>/<split>/<imid|jmid>.safetensors`
-//! (a split without weights shows `–`, and the row then has no average).
+//! (trained under the leak-free protocol) or `<imid|jmid>-published.safetensors` (trained on
+//! the published protocol's inputs); each protocol's table scores only the models trained
+//! under it. A split without weights shows `–`, and the row then has no average.
 
 use sicnav_jmid::{JmidError, Part, Protocol, SplitName};
 
@@ -41,7 +43,9 @@ pub fn run(a: &SummaryArgs) -> Result<(), JmidError> {
             for (model, file) in DIFFUSION {
                 let mut cells = Vec::new();
                 for split in SplitName::ALL {
-                    let path = dir.join(split.as_str()).join(format!("{file}.safetensors"));
+                    let path = dir
+                        .join(split.as_str())
+                        .join(weights_file_name(file, protocol));
                     if !path.is_file() {
                         cells.push(None);
                         continue;
@@ -65,6 +69,15 @@ pub fn run(a: &SummaryArgs) -> Result<(), JmidError> {
         write_json(out, &all)?;
     }
     Ok(())
+}
+
+/// `<model>.safetensors` for leak-free weights, `<model>-published.safetensors` for weights
+/// trained on the published protocol's inputs.
+fn weights_file_name(model: &str, protocol: &Protocol) -> String {
+    match protocol.name() {
+        "leak-free" => format!("{model}.safetensors"),
+        other => format!("{model}-{other}.safetensors"),
+    }
 }
 
 fn print_table(protocol: &Protocol, samples: usize, rows: &[Row]) {
