@@ -18,15 +18,18 @@
 //!
 //! ## Crate map
 //!
-//! | crate | re-export | status | content |
-//! |---|---|---|---|
-//! | `sicnav-dynamics` | [`dynamics`] | available | unicycle robot ("rotate then translate", exact arc), limits, emergency brake, single-integrator humans, Jacobians |
-//! | `sicnav-orca` | [`orca`] | available | RVO2-exact ORCA (half-planes, k-d trees, LPs, [`orca::Simulator`]), generic over `f32`/`f64`, with derivatives for the MPC |
-//! | `sicnav-ipm` | – | planned | interior-point NLP solver for the bilevel (MPCC) problem |
-//! | `sicnav-weights` | – | planned | sample weights of the predictions (KDE initialisation, stateful update) |
-//! | `sicnav-mpc` | – | planned | the bilevel MPC: cost, constraints, lower-level ORCA KKT rows, warm start and fallback |
-//! | `sicnav-jmid` | – | planned | the JMID / iMID diffusion predictor |
-//! | `sicnav-sim` | – | planned | the full CrowdSimPlus replica (spawning, per-human RVO2 policy, wall clipping, events, metrics) |
+//! | crate | re-export | content |
+//! |---|---|---|
+//! | `sicnav-dynamics` | [`dynamics`] | unicycle robot ("rotate then translate", exact arc), limits, emergency brake, single-integrator humans, Jacobians |
+//! | `sicnav-orca` | [`orca`] | RVO2-exact ORCA (half-planes, k-d trees, LPs, [`orca::Simulator`]), generic over `f32`/`f64`, with derivatives for the MPC |
+//! | `sicnav-ipm` | [`ipm`] | sparse primal-dual interior-point NLP solver with complementarity constraints (MPCC) |
+//! | `sicnav-weights` | [`weights`] | joint prediction samples, KDE initialisation, the weight update, CV / CVG predictors |
+//! | `sicnav-mpc` | [`mpc`] | the bilevel MPC: cost, constraints, lower-level ORCA KKT rows, warm start, fallback, planners |
+//! | `sicnav-jmid` | `jmid` (feature `diffusion`) | the JMID / iMID diffusion predictors in candle, ETH/UCY data, training and metrics |
+//! | `sicnav-sim` | [`sim`] | the CrowdSimPlus replica (spawning, per-human RVO2 policy, wall clipping, events, metrics) |
+//!
+//! With feature `diffusion`, [`planner_by_name`] also knows `sicnav-diffusion`: SICNav-JMID
+//! with samples from the embedded trained JMID model (module `diffusion`).
 //!
 //! ## Modules of this package
 //!
@@ -55,25 +58,49 @@ pub use sicnav_orca as orca;
 
 /// The interior-point NLP solver.
 pub use sicnav_ipm as ipm;
+/// The JMID / iMID diffusion predictors.
+#[cfg(feature = "diffusion")]
+pub use sicnav_jmid as jmid;
 /// The SICNav MPC planners.
 pub use sicnav_mpc as mpc;
 pub use sicnav_sim as sim;
+/// Prediction samples and their weights.
+pub use sicnav_weights as weights;
+
+#[cfg(feature = "diffusion")]
+pub mod diffusion;
 
 /// Every planner name [`planner_by_name`] knows.
 pub fn planner_names() -> Vec<&'static str> {
-    sicnav_sim::planners::BUILTIN_NAMES
+    let names = sicnav_sim::planners::BUILTIN_NAMES
         .iter()
         .chain(sicnav_mpc::PLANNER_NAMES)
-        .copied()
-        .collect()
+        .copied();
+    #[cfg(feature = "diffusion")]
+    let names = names.chain([diffusion::SICNAV_DIFFUSION]);
+    names.collect()
 }
 
-/// A planner by name: the MPC planners of [`sicnav_mpc`] (`mpc-cvmm`) and the simulator's
-/// built-in ones (`orca`, `dwa`, `straight`/`cv`, `idle`), case-insensitively.
+/// A planner by name: the MPC planners of [`sicnav_mpc`] (`mpc-cvmm`, `sicnav-cvg`, ...),
+/// the simulator's built-in ones (`orca`, `dwa`, `straight`/`cv`, `idle`) and, with feature
+/// `diffusion`, `sicnav-diffusion`; case-insensitively.
 ///
 /// # Errors
-/// [`sicnav_sim::SimError::UnknownPlanner`] listing every known name.
+/// [`sicnav_sim::SimError::UnknownPlanner`] listing every known name;
+/// [`sicnav_sim::SimError::Planner`] if a known planner cannot be built.
 pub fn planner_by_name(name: &str) -> Result<Box<dyn sicnav_sim::Planner>, sicnav_sim::SimError> {
+    #[cfg(feature = "diffusion")]
+    if name
+        .trim()
+        .eq_ignore_ascii_case(diffusion::SICNAV_DIFFUSION)
+    {
+        return diffusion::sicnav_diffusion()
+            .map(|p| Box::new(p) as Box<dyn sicnav_sim::Planner>)
+            .map_err(|e| sicnav_sim::SimError::Planner {
+                name: diffusion::SICNAV_DIFFUSION.to_string(),
+                message: e.to_string(),
+            });
+    }
     if let Some(p) = sicnav_mpc::planner(name) {
         return Ok(p);
     }

@@ -2,7 +2,7 @@
 //! with its joint samples drawn from a trained JMID model.
 //!
 //! `cargo run --release -p sicnav-jmid --example sicnav_diffusion -- [episodes] [weights]`
-//! (defaults 10 and `crates/sicnav-jmid/weights/eth/jmid.safetensors`). The model runs at its
+//! (defaults 10 and `crates/sicnav-jmid/weights/long/eth/jmid.safetensors`). The model runs at its
 //! training step (0.4 s, ETH/UCY) behind [`sicnav_weights::Retimed`], which resamples the
 //! planner's 0.25 s history and interpolates the samples back; 100 joint samples per step by
 //! DDIM-2 with η = 1, reduced to the top 15 by the planner's KDE. Prints the simulator's metrics
@@ -51,7 +51,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let episodes: u64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(10);
     let weights = args.get(2).map(PathBuf::from).unwrap_or_else(|| {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("weights/eth/jmid.safetensors")
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("weights/long/eth/jmid.safetensors")
     });
     let model = DiffusionPredictor::load(&weights, 100, Sampler::Ddim { steps: 2, eta: 1.0 }, 0)?;
     let predictor = Retimed::new(model, sicnav_jmid::DT, 8)?;

@@ -103,6 +103,15 @@ pub enum JmidError {
         /// The rejected value.
         value: f64,
     },
+    /// No weights of this model and split are embedded in the library
+    /// (`model::pretrained::available`).
+    #[error("no embedded {kind} weights for split {split}")]
+    NoPretrained {
+        /// The split.
+        split: String,
+        /// The model kind.
+        kind: String,
+    },
     /// A predictor returned samples of the wrong shape.
     #[error("predictor output: {what}: expected {expected}, got {got}")]
     ShapeMismatch {

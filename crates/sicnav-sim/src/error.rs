@@ -59,6 +59,14 @@ pub enum SimError {
         /// The I/O error.
         source: std::io::Error,
     },
+    /// A known planner could not be built (e.g. its model failed to load).
+    #[error("planner `{name}` could not be built: {message}")]
+    Planner {
+        /// The planner name.
+        name: String,
+        /// Why.
+        message: String,
+    },
     /// An unknown planner name.
     #[error("unknown planner `{0}` (known: {1})")]
     UnknownPlanner(String, String),

@@ -110,10 +110,24 @@ impl DiffusionModel {
     /// # Errors
     /// See [`read`], [`meta_of`] and [`DiffusionModel::set_parameters`].
     pub fn load(path: &Path) -> Result<Self, JmidError> {
-        let tensors = read(path)?;
-        let meta = meta_of(&tensors, path)?;
+        Self::from_tensors(&read(path)?, path)
+    }
+
+    /// Loads a model from the bytes of a safetensors checkpoint (for example embedded with
+    /// `include_bytes!`); `name` labels the source in errors.
+    ///
+    /// # Errors
+    /// Candle errors (not a safetensors buffer), then as [`DiffusionModel::load`].
+    pub fn from_safetensors_bytes(bytes: &[u8], name: &Path) -> Result<Self, JmidError> {
+        let tensors = candle_core::safetensors::load_buffer(bytes, &Device::Cpu)?;
+        Self::from_tensors(&tensors, name)
+    }
+
+    /// Builds the model that `meta.model` describes and copies the parameters in.
+    fn from_tensors(tensors: &HashMap<String, Tensor>, path: &Path) -> Result<Self, JmidError> {
+        let meta = meta_of(tensors, path)?;
         let model = DiffusionModel::new(meta.config, meta.kind, 0)?;
-        model.set_parameters(&tensors, path)?;
+        model.set_parameters(tensors, path)?;
         Ok(model)
     }
 

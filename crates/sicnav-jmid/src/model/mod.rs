@@ -14,6 +14,7 @@ pub mod init;
 pub mod layers;
 pub mod noise;
 pub mod predictor;
+pub mod pretrained;
 pub mod schedule;
 
 pub use config::{ModelConfig, ModelKind};
