@@ -1,8 +1,8 @@
 //! SICNav-Diffusion as a named planner (feature `diffusion`): the SICNav-JMID MPC of
 //! [`sicnav_mpc`] with its joint samples drawn from the compact JMID model trained in this
-//! repository ([`sicnav_jmid::model::pretrained`], split `eth`: trained on the hotel, univ,
-//! zara1 and zara2 recordings), instead of the built-in noisy constant-velocity samples of
-//! `sicnav-jmid`.
+//! repository ([`sicnav_jmid::model::pretrained::longest_jmid`]: split `eth`, 120 epochs on the
+//! hotel, univ, zara1 and zara2 recordings), instead of the built-in noisy constant-velocity
+//! samples of `sicnav-jmid`.
 //!
 //! Per control step: the humans' observed positions (Δt = 0.25 s) are resampled to the
 //! model's 0.4 s by [`sicnav_weights::Retimed`]; DDIM with 2 steps and η = 1 draws 100
@@ -13,8 +13,7 @@
 //! The weights come from pedestrian data (ETH/UCY), not from the simulator's ORCA crowd the
 //! authors trained on; see docs/mpc.md for its closed-loop numbers.
 
-use sicnav_jmid::model::{pretrained, DiffusionPredictor, ModelKind, Sampler};
-use sicnav_jmid::SplitName;
+use sicnav_jmid::model::{pretrained, DiffusionPredictor, Sampler};
 use sicnav_mpc::{MpcConfig, MpcPlanner};
 use sicnav_weights::Retimed;
 
@@ -61,7 +60,7 @@ pub fn sicnav_diffusion() -> Result<MpcPlanner, DiffusionPlannerError> {
 /// rejected.
 pub fn sicnav_diffusion_with(config: MpcConfig) -> Result<MpcPlanner, DiffusionPlannerError> {
     sicnav_jmid::malloc::retain_freed_memory();
-    let model = pretrained::model(SplitName::Eth, ModelKind::Jmid)?;
+    let model = pretrained::longest_jmid()?;
     let predictor = DiffusionPredictor::new(model, DRAWN_SAMPLES, SAMPLER, 0)?;
     let retimed = Retimed::new(predictor, sicnav_jmid::DT, sicnav_jmid::HISTORY_STEPS)?;
     Ok(MpcPlanner::with_predictor(

@@ -1,11 +1,12 @@
 //! Weights trained in this repository (`crates/sicnav-jmid/weights/`), embedded in the
 //! library so that a planner can use a trained model without locating files.
 //!
-//! Each entry is the compact preset trained on one leave-one-scene-out split's `train/`
-//! recordings under the leak-free protocol; docs/jmid.md gives the exact commands, the
-//! training times and the test scores. A model trained for split `s` has never seen scene
-//! `s`, so it is the one to evaluate on `s`. For use outside ETH/UCY (a simulator, a robot)
-//! any split's model is a pedestrian prior; `eth` was trained longest (120 epochs).
+//! [`model`] gives the equal-budget runs of Table I in docs/jmid.md: the compact preset
+//! trained for 40 epochs on one leave-one-scene-out split's `train/` recordings under the
+//! leak-free protocol (docs/jmid.md gives the exact commands, the training times and the
+//! test scores). A model trained for split `s` has never seen scene `s`, so it is the one to
+//! evaluate on `s`. For use outside ETH/UCY (a simulator, a robot) any of them is a
+//! pedestrian prior; [`longest_jmid`] was trained three times as long.
 
 use std::path::Path;
 
@@ -20,12 +21,45 @@ struct Entry {
     bytes: &'static [u8],
 }
 
-const ENTRIES: &[Entry] = &[Entry {
-    split: SplitName::Eth,
-    kind: ModelKind::Jmid,
-    name: "weights/long/eth/jmid.safetensors",
-    bytes: include_bytes!("../../weights/long/eth/jmid.safetensors"),
-}];
+/// An [`Entry`] for `weights/<split>/<kind>.safetensors`.
+macro_rules! entry {
+    ($split:ident, $kind:ident, $dir:literal, $file:literal) => {
+        Entry {
+            split: SplitName::$split,
+            kind: ModelKind::$kind,
+            name: concat!("weights/", $dir, "/", $file, ".safetensors"),
+            bytes: include_bytes!(concat!("../../weights/", $dir, "/", $file, ".safetensors")),
+        }
+    };
+}
+
+/// The equal-budget runs of docs/jmid.md's Table I: compact preset, 40 epochs, seed 0.
+const ENTRIES: &[Entry] = &[
+    entry!(Eth, Jmid, "eth", "jmid"),
+    entry!(Hotel, Jmid, "hotel", "jmid"),
+    entry!(Univ, Jmid, "univ", "jmid"),
+    entry!(Zara1, Jmid, "zara1", "jmid"),
+    entry!(Zara2, Jmid, "zara2", "jmid"),
+    entry!(Eth, Imid, "eth", "imid"),
+    entry!(Hotel, Imid, "hotel", "imid"),
+    entry!(Univ, Imid, "univ", "imid"),
+    entry!(Zara1, Imid, "zara1", "imid"),
+    entry!(Zara2, Imid, "zara2", "imid"),
+];
+
+/// The longest-trained JMID: the eth split's compact JMID after 120 epochs
+/// (`weights/long/eth`), the default model of the SICNav-Diffusion planner.
+const LONG_ETH_JMID: Entry = entry!(Eth, Jmid, "long/eth", "jmid");
+
+/// The longest-trained JMID ([`LONG_ETH_JMID`]: split `eth`, 120 epochs; trained on the
+/// hotel, univ, zara1 and zara2 recordings). It is the better pedestrian prior for a
+/// planner; [`model`] returns the equal-budget runs.
+///
+/// # Errors
+/// Checkpoint errors (none expected for the embedded file).
+pub fn longest_jmid() -> Result<DiffusionModel, JmidError> {
+    load(&LONG_ETH_JMID, ModelKind::Jmid)
+}
 
 /// The `(split, kind)` pairs with embedded weights.
 pub fn available() -> Vec<(SplitName, ModelKind)> {
@@ -45,6 +79,11 @@ pub fn model(split: SplitName, kind: ModelKind) -> Result<DiffusionModel, JmidEr
             split: split.to_string(),
             kind: kind.to_string(),
         })?;
+    load(entry, kind)
+}
+
+/// Loads `entry`, checking that it holds `kind`.
+fn load(entry: &Entry, kind: ModelKind) -> Result<DiffusionModel, JmidError> {
     let model = DiffusionModel::from_safetensors_bytes(entry.bytes, Path::new(entry.name))?;
     if model.kind != kind {
         return Err(JmidError::Config {
@@ -61,7 +100,8 @@ mod tests {
 
     #[test]
     fn every_embedded_model_loads_as_its_kind() {
-        assert!(!available().is_empty());
+        assert_eq!(available().len(), 10);
+        assert_eq!(longest_jmid().unwrap().kind, ModelKind::Jmid);
         for (split, kind) in available() {
             let m = model(split, kind).unwrap();
             assert_eq!(m.kind, kind);
@@ -70,14 +110,13 @@ mod tests {
     }
 
     #[test]
-    fn a_missing_entry_is_a_typed_error() {
-        let missing = SplitName::ALL
-            .iter()
-            .flat_map(|&s| [(s, ModelKind::Imid), (s, ModelKind::Jmid)])
-            .find(|p| !available().contains(p));
-        if let Some((split, kind)) = missing {
-            let e = model(split, kind).unwrap_err();
-            assert!(e.to_string().contains("no embedded"), "{e}");
+    fn every_split_and_kind_is_embedded_and_a_wrong_kind_is_refused() {
+        for split in SplitName::ALL {
+            for kind in [ModelKind::Imid, ModelKind::Jmid] {
+                assert!(available().contains(&(split, kind)));
+            }
         }
+        let e = load(&LONG_ETH_JMID, ModelKind::Imid).unwrap_err();
+        assert!(e.to_string().contains("not imid"), "{e}");
     }
 }
