@@ -15,7 +15,8 @@
 //!   [`cv`] baselines and [`evaluate_split`].
 //! * Diffusion models: [`model`] (encoder, transformer denoiser, DDPM / DDIM, seeded
 //!   initialisation and noise, checkpoints, [`DiffusionPredictor`]) and [`train`] (training
-//!   scenes, the resumable loop).
+//!   scenes, the resumable loop); [`model::pretrained`] embeds the weights trained in this
+//!   repository, and [`malloc`] is the opt-in allocator tuning for sampling loops.
 //!
 //! Units: m, s, m/s, m/s². Step Δt = 0.4 s.
 
