@@ -40,7 +40,7 @@ pub enum DiffusionPlannerError {
 }
 
 /// SICNav-JMID ([`MpcConfig::sicnav_jmid`], 50 ms per step) with samples from the embedded
-/// compact JMID. The budget includes sampling (about 8–15 ms on one core of the development
+/// compact JMID. The budget includes sampling (9 ms quiet, 12 ms loaded, on one core of the development
 /// machine in a release build, docs/jmid.md).
 ///
 /// # Errors
