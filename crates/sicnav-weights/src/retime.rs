@@ -82,8 +82,11 @@ fn resample_history(track: &[[f64; 2]], dt: f64, model_dt: f64) -> Vec<[f64; 2]>
 
 impl<P: Predictor> Predictor for Retimed<P> {
     /// # Errors
-    /// Those of the inner predictor, and [`WeightsError::StepOutOfRange`] when the model's
-    /// horizon does not cover `steps` steps of the caller's Δt.
+    /// Those of the inner predictor; [`WeightsError::ShapeMismatch`] when it predicts other
+    /// humans than the history's, [`WeightsError::Predictor`] when its samples are not spaced
+    /// by the model step from one model step after the history's time, and
+    /// [`WeightsError::StepOutOfRange`] when the model's horizon does not cover `steps` steps
+    /// of the caller's Δt.
     fn predict(&mut self, history: &History) -> Result<Samples, WeightsError> {
         let (dt, md) = (history.dt(), self.model_dt);
         let humans = history
@@ -115,8 +118,17 @@ impl<P: Predictor> Predictor for Retimed<P> {
                 got: raw.n_humans(),
             });
         }
-        if (raw.dt() - md).abs() > 1e-9 || (raw.first_time() - (history.time() + md)).abs() > 1e-6 {
-            return Err(WeightsError::InvalidTimeStep { dt: raw.dt() });
+        let start = history.time() + md;
+        if (raw.dt() - md).abs() > 1e-9 || (raw.first_time() - start).abs() > 1e-6 {
+            return Err(WeightsError::Predictor {
+                name: "Retimed",
+                message: format!(
+                    "the inner model's samples are spaced {} s from t = {} s; expected {md} s \
+                     from t = {start} s",
+                    raw.dt(),
+                    raw.first_time()
+                ),
+            });
         }
         let t_m = raw.n_steps();
         let horizon = self.steps as f64 * dt;
@@ -222,6 +234,43 @@ mod tests {
         let seen = &r.inner.0[0];
         assert_eq!(seen.len(), 2);
         assert!((seen[0][0] - 0.8).abs() < 1e-12 && (seen[0][1] - 2.4).abs() < 1e-12);
+    }
+
+    /// An inner model that predicts other humans, or samples off the model's time grid, is
+    /// reported instead of being interpolated.
+    #[test]
+    fn inner_output_off_the_history_is_an_error() {
+        struct Off(usize, f64);
+        impl Predictor for Off {
+            fn predict(&mut self, h: &History) -> Result<Samples, WeightsError> {
+                let humans = h.humans()[..self.0].to_vec();
+                ConstantVelocity::new(12).predict(&History::new(humans, h.dt(), h.time() + self.1)?)
+            }
+        }
+        let h = history(0.25, 6);
+        let mut fewer = Retimed::new(Off(1, 0.0), 0.4, 8).expect("ok");
+        assert!(matches!(
+            fewer.predict(&h),
+            Err(WeightsError::ShapeMismatch {
+                expected: 2,
+                got: 1,
+                ..
+            })
+        ));
+        let mut late = Retimed::new(Off(2, 0.4), 0.4, 8).expect("ok");
+        let e = late.predict(&h).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                WeightsError::Predictor {
+                    name: "Retimed",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        let mut aligned = Retimed::new(Off(2, 0.0), 0.4, 8).expect("ok");
+        assert!(aligned.predict(&h).is_ok());
     }
 
     /// A model horizon shorter than the requested one is an error, not an extrapolation.
