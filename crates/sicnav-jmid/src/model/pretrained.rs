@@ -72,14 +72,18 @@ pub fn available() -> Vec<(SplitName, ModelKind)> {
 /// [`JmidError::NoPretrained`] when no such weights are embedded (see [`available`]);
 /// [`JmidError::Config`] if the embedded file holds another kind; checkpoint errors.
 pub fn model(split: SplitName, kind: ModelKind) -> Result<DiffusionModel, JmidError> {
-    let entry = ENTRIES
+    load(find(ENTRIES, split, kind)?, kind)
+}
+
+/// The entry of `split` and `kind` in `entries`.
+fn find(entries: &[Entry], split: SplitName, kind: ModelKind) -> Result<&Entry, JmidError> {
+    entries
         .iter()
         .find(|e| e.split == split && e.kind == kind)
         .ok_or_else(|| JmidError::NoPretrained {
             split: split.to_string(),
             kind: kind.to_string(),
-        })?;
-    load(entry, kind)
+        })
 }
 
 /// Loads `entry`, checking that it holds `kind`.
@@ -118,5 +122,12 @@ mod tests {
         }
         let e = load(&LONG_ETH_JMID, ModelKind::Imid).unwrap_err();
         assert!(e.to_string().contains("not imid"), "{e}");
+        // A pair without an entry is a typed error naming it.
+        let only_eth = &ENTRIES[..1];
+        let e = find(only_eth, SplitName::Hotel, ModelKind::Jmid)
+            .err()
+            .unwrap();
+        assert!(matches!(e, JmidError::NoPretrained { .. }), "{e}");
+        assert!(e.to_string().contains("hotel"), "{e}");
     }
 }
