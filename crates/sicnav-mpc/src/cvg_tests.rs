@@ -90,14 +90,16 @@ fn warm_start_satisfies_the_kkt_rows() {
         let first = l.kkt_row(0, 0);
         for (r, &v) in violation.iter().enumerate().skip(first) {
             assert!(
-                v < 1e-4,
+                v < 1e-7,
                 "row {r} (local {}): violation {v}",
                 (r - first) % l.kkt_rows()
             );
         }
         let cp = p.complementarity_products(&z);
-        assert!(cp < 1e-4, "complementarity {cp}");
+        assert!(cp < 1e-8, "complementarity {cp}");
+        // Against Clarabel's independent solves (accurate to about 1e-5 m/s where lines
+        // conflict, see `lower_level_ipm`).
         let check = crate::verify_lower_level(&p, &z);
-        assert!(check.max_velocity_error < 1e-6, "{check:?}");
+        assert!(check.max_velocity_error < 1e-5, "{check:?}");
     }
 }

@@ -25,6 +25,7 @@ mod error;
 mod human_lines;
 mod kkt;
 mod lower_level;
+mod lower_level_ipm;
 mod planner;
 mod problem;
 mod rows;

@@ -269,15 +269,16 @@ fn warm_start_satisfies_every_sample_row() {
             let (p, mut z) = problem_and_point(&config, form, &mut rng);
             let l = p.layout();
             let violation = standstill_warm_start(&p, &mut z);
-            // Lower-level rows to Clarabel's accuracy (multipliers recovered from its duals),
-            // the sample rows exactly.
+            // Lower-level rows to the dense interior point's accuracy, the sample rows exactly.
             let first_sample = p.sample_blocks()[0].2;
             for (r, &v) in violation.iter().enumerate().skip(l.kkt_row(0, 0)) {
-                let tol = if r < first_sample { 1e-3 } else { 1e-9 };
+                let tol = if r < first_sample { 1e-7 } else { 1e-9 };
                 assert!(v < tol, "{form:?} row {r}: violation {v}");
             }
+            // Against Clarabel's independent solves (accurate to about 1e-5 m/s where lines
+            // conflict, see `lower_level_ipm`).
             let check = crate::verify_lower_level(&p, &z);
-            assert!(check.max_velocity_error < 1e-6, "{check:?}");
+            assert!(check.max_velocity_error < 1e-5, "{check:?}");
             // Alignment, against sicnav-weights' own chain of updates along the rolled-out
             // positions with the slices of `Samples::stage_slices` (§4.2): update m compares the
             // positions after stage m − 1 with slice m − 1 and takes its goals from slice m.

@@ -7,6 +7,7 @@
 
 use crate::kkt::PA;
 use crate::lower_level::solve_lower_level;
+use crate::lower_level_ipm::solve_lower_level_ipm;
 use crate::problem::MpcProblem;
 
 /// Fills `p_{i,k+1}, v_i, ξ_i, ξ2_i, λ_i` of every stage of `z` (whose robot states must
@@ -26,22 +27,25 @@ pub(crate) fn roll_out_humans(problem: &MpcProblem, z: &mut [f64]) -> usize {
             problem.fill_update(k, z);
         }
         let zl = problem.group_local(inputs, z);
-        let sol = solve_lower_level(group, &zl, &p).unwrap_or_else(|| {
-            failed += 1;
-            let (vx, vy) = (zl[PA + 2], zl[PA + 3]);
-            let speed = (vx * vx + vy * vy).sqrt();
-            let f = if speed > p.v_max {
-                p.v_max / speed
-            } else {
-                1.0
-            };
-            crate::lower_level::LowerLevelSolution {
-                v: [vx * f, vy * f],
-                xi: 0.0,
-                xi2: 0.0,
-                lambda: vec![0.0; l.lambdas()],
-            }
-        });
+        // The dense interior point first; Clarabel where it does not converge.
+        let sol = solve_lower_level_ipm(group, &zl, &p)
+            .or_else(|| solve_lower_level(group, &zl, &p))
+            .unwrap_or_else(|| {
+                failed += 1;
+                let (vx, vy) = (zl[PA + 2], zl[PA + 3]);
+                let speed = (vx * vx + vy * vy).sqrt();
+                let f = if speed > p.v_max {
+                    p.v_max / speed
+                } else {
+                    1.0
+                };
+                crate::lower_level::LowerLevelSolution {
+                    v: [vx * f, vy * f],
+                    xi: 0.0,
+                    xi2: 0.0,
+                    lambda: vec![0.0; l.lambdas()],
+                }
+            });
         let h = l.human(k, i);
         z[h] = zl[PA] + p.dt * sol.v[0];
         z[h + 1] = zl[PA + 1] + p.dt * sol.v[1];
