@@ -24,7 +24,7 @@
 use std::collections::BTreeSet;
 
 use crate::human_lines::{
-    line_gradient, line_jet, line_value, pref_velocity_jet, LineJet, LineKind, LineParams,
+    line_gradient, line_jet, line_value, pref_velocity_jet, LineKind, LineParams, MAX_THETA,
 };
 
 /// Index arithmetic of one group (human `i`, stage `k`) with `H` humans and `W` walls.
@@ -100,15 +100,28 @@ impl GroupShape {
     }
     /// Local indices `θ` of line `j` (see [`crate::human_lines`]).
     pub(crate) fn theta(&self, j: usize) -> Vec<usize> {
-        let mut t = vec![PA, PA + 1, VA, VA + 1];
-        if j + 1 < self.humans {
-            let o = self.other(j);
-            t.extend(o..o + 4);
+        let (idx, len) = self.theta_indices(j);
+        idx[..len].to_vec()
+    }
+    /// [`GroupShape::theta`] without allocating: the indices and how many there are.
+    pub(crate) fn theta_indices(&self, j: usize) -> ([usize; MAX_THETA], usize) {
+        let mut t = [0; MAX_THETA];
+        t[..4].copy_from_slice(&[PA, PA + 1, VA, VA + 1]);
+        let mut len = 4;
+        let extra = if j + 1 < self.humans {
+            Some((self.other(j), 4))
         } else if j + 1 == self.humans {
-            let r = self.robot();
-            t.extend(r..r + 5);
+            Some((self.robot(), 5))
+        } else {
+            None
+        };
+        if let Some((first, count)) = extra {
+            for (k, slot) in t[4..4 + count].iter_mut().enumerate() {
+                *slot = first + k;
+            }
+            len += count;
         }
-        t
+        (t, len)
     }
 }
 
@@ -158,14 +171,14 @@ impl KktGroup {
         [z[g], z[g + 1]]
     }
 
-    fn thetas(&self, z: &[f64]) -> Vec<(Vec<usize>, Vec<f64>)> {
-        (0..self.shape.lines())
-            .map(|j| {
-                let idx = self.shape.theta(j);
-                let val = idx.iter().map(|&i| z[i]).collect();
-                (idx, val)
-            })
-            .collect()
+    /// The indices `θ` of line `j` and their values in `z` (first `len` entries).
+    fn theta_values(&self, j: usize, z: &[f64]) -> ([usize; MAX_THETA], [f64; MAX_THETA], usize) {
+        let (idx, len) = self.shape.theta_indices(j);
+        let mut val = [0.0; MAX_THETA];
+        for (v, &i) in val.iter_mut().zip(&idx[..len]) {
+            *v = z[i];
+        }
+        (idx, val, len)
     }
 
     /// Local inputs each row depends on.
@@ -247,8 +260,9 @@ impl KktGroup {
             out[c] = z[s.p_next() + c] - z[PA + c] - p.dt * vel[c];
         }
         let mut agent_sum = 0.0;
-        for (j, (_, th)) in self.thetas(z).iter().enumerate() {
-            let (n, b) = line_value(self.kinds[j], th, &p.line);
+        for j in 0..nl {
+            let (_, th, len) = self.theta_values(j, z);
+            let (n, b) = line_value(self.kinds[j], &th[..len], &p.line);
             let lj = z[s.lambda(j)];
             stat[0] -= lj * n[0];
             stat[1] -= lj * n[1];
@@ -266,21 +280,6 @@ impl KktGroup {
         out[s.primal_row(nl)] = vel[0] * vel[0] + vel[1] * vel[1] - p.v_max * p.v_max;
         let w = [vel[0] - va[0], vel[1] - va[1]];
         out[s.primal_row(nl + 1)] = w[0] * w[0] + w[1] * w[1] - p.acc2 - p.sigma * z[s.xi2()];
-    }
-
-    fn jets(&self, z: &[f64], p: &KktParams, second: bool) -> Vec<(Vec<usize>, LineJet)> {
-        self.thetas(z)
-            .into_iter()
-            .enumerate()
-            .map(|(j, (idx, th))| {
-                let jet = if second {
-                    line_jet(self.kinds[j], &th, &p.line)
-                } else {
-                    line_gradient(self.kinds[j], &th, &p.line)
-                };
-                (idx, jet)
-            })
-            .collect()
     }
 
     /// Dense Jacobian (row-major `rows × len`) into `scratch.jac`.
@@ -310,7 +309,10 @@ impl KktGroup {
             at(r, s.lambda(nl), 2.0 * vel[c]);
             at(r, s.lambda(nl + 1), 2.0 * (vel[c] - va[c]));
         }
-        for (j, (idx, jet)) in self.jets(z, p, false).iter().enumerate() {
+        for j in 0..nl {
+            let (idx, th, len) = self.theta_values(j, z);
+            let idx = &idx[..len];
+            let jet = line_gradient(self.kinds[j], &th[..len], &p.line);
             let lj = z[s.lambda(j)];
             let row = s.primal_row(j);
             for (t, &i) in idx.iter().enumerate() {
@@ -379,7 +381,10 @@ impl KktGroup {
             sym(s.lambda(nl + 1), v + c, 2.0 * m);
             sym(s.lambda(nl + 1), VA + c, -2.0 * m);
         }
-        for (j, (idx, jet)) in self.jets(z, p, true).iter().enumerate() {
+        for j in 0..nl {
+            let (idx, th, len) = self.theta_values(j, z);
+            let idx = &idx[..len];
+            let jet = line_jet(self.kinds[j], &th[..len], &p.line);
             let lj = z[s.lambda(j)];
             let mr = mu[s.primal_row(j)];
             for (t, &a) in idx.iter().enumerate() {

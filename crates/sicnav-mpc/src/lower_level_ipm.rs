@@ -25,7 +25,7 @@
 //! caller then falls back to Clarabel ([`crate::lower_level`]), which also certifies
 //! infeasibility. Clarabel remains the independent reference of [`crate::verify`].
 
-use crate::human_lines::{line_value, pref_velocity};
+use crate::human_lines::{line_value, pref_velocity, MAX_THETA};
 use crate::kkt::{KktGroup, KktParams, PA, VA};
 use crate::lower_level::LowerLevelSolution;
 use sicnav_orca::Vector2;
@@ -272,8 +272,12 @@ pub(crate) fn solve_lower_level_ipm(
     let vp = pref_velocity(Vector2::new(z[PA], z[PA + 1]), group.goal(z), p.dt, p.v_max);
     let mut rows = Vec::with_capacity(nl + 4);
     for j in 0..nl {
-        let th: Vec<f64> = s.theta(j).iter().map(|&i| z[i]).collect();
-        let (n, off) = line_value(group.kinds[j], &th, &p.line);
+        let (idx, len) = s.theta_indices(j);
+        let mut th = [0.0; MAX_THETA];
+        for (v, &i) in th.iter_mut().zip(&idx[..len]) {
+            *v = z[i];
+        }
+        let (n, off) = line_value(group.kinds[j], &th[..len], &p.line);
         let relax = if group.kinds[j].is_agent() {
             sigma
         } else {
