@@ -459,15 +459,14 @@ impl SparseLdl {
         matches!(self.symbolic.raw(), SymbolicCholeskyRaw::Supernodal(_))
     }
 
-    /// Writes the values into `a_val` (duplicates summed) and returns `max(1, max|K|)`.
-    fn assemble(&mut self, v: &KktValues<'_>) -> f64 {
+    /// Writes the values into `a_val` (duplicates summed).
+    fn assemble(&mut self, v: &KktValues<'_>) {
         let a = &mut self.a_val;
         a.iter_mut().for_each(|x| *x = 0.0);
         let inputs = v.diag_x.iter().chain(v.diag_c).chain(v.hess).chain(v.jac);
         for (&slot, &val) in self.map.iter().zip(inputs) {
             a[slot] += val;
         }
-        a.iter().fold(1.0f64, |s, x| s.max(x.abs()))
     }
 
     /// `out = b − A x` for the stored (permuted, one-triangle) matrix; returns `‖out‖∞`.
