@@ -34,7 +34,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::WeightsError;
-use crate::lse::{log_sum_exp, normalise_log_weights};
+use crate::lse::normalise_log_weights;
 use crate::matrix::{cholesky, lower_inverse, spd_inverse, Matrix};
 use crate::samples::{SampleShape, Samples, WeightForm};
 
@@ -166,15 +166,19 @@ fn step_scores(
     let log_det: f64 = 2.0 * (0..dim).map(|k| l.get(k, k).ln()).sum::<f64>();
     let z_const =
         0.5 * dim as f64 * (2.0 * std::f64::consts::PI).ln() + 0.5 * log_det + (n as f64).ln();
-    let mut q = Vec::with_capacity(n);
-    let mut row = vec![0.0; n];
-    for yi in &y {
-        for (rj, yj) in row.iter_mut().zip(&y) {
-            let d2: f64 = yi.iter().zip(yj).map(|(a, b)| (a - b) * (a - b)).sum();
-            *rj = -0.5 * d2 - z_const;
+    // q_i = LSE_j(−½‖z_ij‖² − z_const): the largest term is j = i (‖z_ii‖ = 0), so
+    // q_i = −z_const + ln Σ_j exp(−½‖z_ij‖²) with every sum ≥ 1, and the kernel is
+    // symmetric: each pair is evaluated once and added to both rows.
+    let mut sums = vec![1.0f64; n];
+    for i in 0..n {
+        for j in i + 1..n {
+            let d2: f64 = y[i].iter().zip(&y[j]).map(|(a, b)| (a - b) * (a - b)).sum();
+            let e = (-0.5 * d2).exp();
+            sums[i] += e;
+            sums[j] += e;
         }
-        q.push(log_sum_exp(&row));
     }
+    let mut q: Vec<f64> = sums.iter().map(|s| s.ln() - z_const).collect();
     normalise_log_weights(&mut q);
     Ok(q)
 }
