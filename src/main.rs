@@ -74,8 +74,8 @@ struct CorridorArgs {
           value_parser = clap::value_parser!(u32).range(2..=100_000))]
     steps: u32,
     /// Robot planner: orca (the ORCA-as-robot warm-start policy), dwa, straight, idle, mpc-cvmm,
-    /// sicnav-cvg, sicnav-np, sicnav-jmid, sicnav-imid (and sicnav-diffusion with feature
-    /// `diffusion`).
+    /// sicnav-cvg, sicnav-np, sicnav-tro, sicnav-jmid, sicnav-imid (and sicnav-diffusion with
+    /// feature `diffusion`).
     #[arg(long, default_value = "orca")]
     planner: String,
     /// Also write the trajectories as CSV (time, robot pose and action, events, human states).

@@ -194,6 +194,7 @@ fn mpc_planners_run_from_the_cli() {
         "mpc-cvmm",
         "sicnav-cvg",
         "sicnav-np",
+        "sicnav-tro",
         "sicnav-jmid",
         "sicnav-imid",
     ] {

@@ -46,8 +46,8 @@ pub fn parse_shard(s: &str) -> Result<Shard, String> {
 /// Arguments of `sicnav sim`.
 #[derive(Debug, clap::Args)]
 pub struct SimArgs {
-    /// Planner: dwa, orca, straight (cv), idle, mpc-cvmm, sicnav-cvg, sicnav-np, sicnav-jmid,
-    /// sicnav-imid (and sicnav-diffusion with feature `diffusion`).
+    /// Planner: dwa, orca, straight (cv), idle, mpc-cvmm, sicnav-cvg, sicnav-np, sicnav-tro,
+    /// sicnav-jmid, sicnav-imid (and sicnav-diffusion with feature `diffusion`).
     #[arg(long, default_value = "orca")]
     pub planner: String,
     /// Number of episodes (scenario indices 0..N).

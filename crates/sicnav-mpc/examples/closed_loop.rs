@@ -91,6 +91,7 @@ fn main() {
     let mut config = match name {
         "mpc-cvmm" => MpcConfig::reference(),
         "sicnav-np" => MpcConfig::sicnav_np(),
+        "sicnav-tro" => MpcConfig::sicnav_tro(),
         "sicnav-jmid" => MpcConfig::sicnav_jmid(),
         "sicnav-imid" => MpcConfig::sicnav_imid(),
         _ => MpcConfig::sicnav_cvg(),

@@ -42,6 +42,24 @@ impl Default for Weights {
     }
 }
 
+impl Weights {
+    /// The T-RO code's hard-coded cost (§1.12, `mpc_env.py` L103-107): `Q = diag(1, 1, 0, …)`
+    /// on the position, `Q_N = 100·Q`, `R = 0.1` on ω, nothing on the heading, the speed and
+    /// the speed changes.
+    pub fn tro() -> Self {
+        Weights {
+            position: 1.0,
+            heading: 0.0,
+            speed: 0.0,
+            acceleration: 0.0,
+            angular_acceleration: 0.0,
+            turn_rate: 0.1,
+            terminal: 100.0,
+            terminal_heading: 0.0,
+        }
+    }
+}
+
 /// Which human model the MPC uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -278,6 +296,22 @@ impl MpcConfig {
         c.orca.goal_horizon = 2.0 * c.dt;
         c.orca.max_speed = 0.5;
         c
+    }
+
+    /// SICNav-T-RO: [`MpcConfig::sicnav_np`] (the T-RO human model) with the T-RO code's cost
+    /// ([`Weights::tro`]) and no Δt scaling of the stage costs (an acados quirk the CasADi
+    /// code does not have), i.e. the authors' earlier SICNav as far as its cost and human
+    /// model go. Not reproduced from §1.12: its robot state `[x, y, θ, v_prev]` and input
+    /// rows, the lower level without the acceleration disc, one slack per constraint type with
+    /// penalties 1e9, IPOPT. The RA-L weights' turn rate `r_ω = 50` is what leaves the robot
+    /// beside the goal in a point-stabilisation minimum (Table II notes in docs/mpc.md);
+    /// with `R = 0.1` it turns.
+    pub fn sicnav_tro() -> Self {
+        MpcConfig {
+            weights: Weights::tro(),
+            scale_stage_costs_by_dt: false,
+            ..Self::sicnav_np()
+        }
     }
 
     /// SICNav-JMID: the bilevel model with goals from joint prediction samples (§1.8), the

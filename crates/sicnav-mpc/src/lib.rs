@@ -11,7 +11,8 @@
 //! Two human models: constant velocity, the MPC-CVMM baseline (§1.13, `"mpc-cvmm"`), and the
 //! bilevel SICNav model, one ORCA QP per human per stage through its KKT conditions with
 //! complementarity pairs for the solver (§1.4, §1.5) and CVG goals (§1.8, `"sicnav-cvg"`;
-//! `"sicnav-np"` with the T-RO code's human-model assumption, §1.12), or goals from weighted
+//! `"sicnav-np"` with the T-RO code's human-model assumption, `"sicnav-tro"` with its human
+//! model and its cost, §1.12), or goals from weighted
 //! prediction samples re-weighted inside the horizon (§1.8, eqs. 5–6: `"sicnav-jmid"`,
 //! `"sicnav-imid"`, samples from any [`sicnav_weights::Predictor`]).
 //! [`verify_lower_level`] re-solves the lower-level QPs of a solution independently.
@@ -49,12 +50,13 @@ pub const PLANNER_NAMES: &[&str] = &[
     "mpc-cvmm",
     "sicnav-cvg",
     "sicnav-np",
+    "sicnav-tro",
     "sicnav-jmid",
     "sicnav-imid",
 ];
 
-/// A planner of this crate by name (`"mpc-cvmm"`, `"sicnav-cvg"`, `"sicnav-np"`, `"sicnav-jmid"`,
-/// `"sicnav-imid"`), with the reference configuration. The sample-based planners use the
+/// A planner of this crate by name (`"mpc-cvmm"`, `"sicnav-cvg"`, `"sicnav-np"`, `"sicnav-tro"`,
+/// `"sicnav-jmid"`, `"sicnav-imid"`), with the reference configuration. The sample-based planners use the
 /// built-in noisy constant-velocity predictor; plug a learned one with
 /// [`MpcPlanner::with_predictor`].
 pub fn planner(name: &str) -> Option<Box<dyn sicnav_sim::Planner>> {
@@ -62,6 +64,7 @@ pub fn planner(name: &str) -> Option<Box<dyn sicnav_sim::Planner>> {
         "mpc-cvmm" => Some(Box::new(MpcPlanner::mpc_cvmm())),
         "sicnav-cvg" => Some(Box::new(MpcPlanner::sicnav_cvg())),
         "sicnav-np" => Some(Box::new(MpcPlanner::sicnav_np())),
+        "sicnav-tro" => Some(Box::new(MpcPlanner::sicnav_tro())),
         "sicnav-jmid" => Some(Box::new(MpcPlanner::sicnav_jmid())),
         "sicnav-imid" => Some(Box::new(MpcPlanner::sicnav_imid())),
         _ => None,

@@ -215,6 +215,11 @@ impl MpcPlanner {
         Self::build("sicnav-np", MpcConfig::sicnav_np())
     }
 
+    /// SICNav-T-RO: the T-RO code's human model and cost ([`MpcConfig::sicnav_tro`]).
+    pub fn sicnav_tro() -> Self {
+        Self::build("sicnav-tro", MpcConfig::sicnav_tro())
+    }
+
     /// SICNav-JMID with the built-in noisy constant-velocity predictor (joint samples).
     pub fn sicnav_jmid() -> Self {
         Self::build("sicnav-jmid", MpcConfig::sicnav_jmid())

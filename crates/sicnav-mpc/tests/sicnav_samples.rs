@@ -17,7 +17,7 @@ fn slow(mut config: MpcConfig) -> MpcConfig {
 
 #[test]
 fn sample_planners_are_named() {
-    for name in ["sicnav-jmid", "sicnav-imid", "sicnav-np"] {
+    for name in ["sicnav-jmid", "sicnav-imid", "sicnav-np", "sicnav-tro"] {
         assert!(PLANNER_NAMES.contains(&name));
         assert_eq!(planner(name).expect("planner").name(), name);
     }
@@ -144,6 +144,23 @@ fn sample_planners_reach_the_goal_in_the_corridor() {
             "{name}: {successes}/2 collision-free successes"
         );
     }
+}
+
+/// Episode 32 of the reference corridor ends 0.29 m beside the goal for every planner with
+/// the RA-L weights (a turn costs more than the terminal error it removes); with the T-RO
+/// code's cost SICNav reaches it, without touching anyone.
+#[test]
+fn sicnav_tro_reaches_the_goal_of_episode_32() {
+    let scenario = ScenarioConfig::reference();
+    let mut config = MpcConfig::sicnav_tro();
+    config.time_budget = std::time::Duration::from_millis(300);
+    let mut p = MpcPlanner::new("sicnav-tro", config).expect("config");
+    let e = run_episode(&scenario, 32, &mut p as &mut dyn Planner).expect("run");
+    assert!(
+        e.metrics.success && e.metrics.collision_steps == 0,
+        "{:?}",
+        e.metrics
+    );
 }
 
 /// Episodes with one planner give the actions of new planners: `reset` forgets the
