@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release -p sicnav-mpc --example closed_loop -- [planner] [episodes] [record.json]`
 //! (defaults `sicnav-cvg`, 10; env `FIRST=i` starts at episode i; `VERIFY`, `PENALTY`, `CTOL`,
-//! `SLACK_Z`, `SLACK_LIN`, `GOAL_H`, `HUMAN_VMAX`, `TURN_RATE`, `MAX_ITER`, `BUDGET_MS`, `TRACE=i` change the configuration or print episode i). With a third argument the observations are written there
+//! `SLACK_Z`, `SLACK_LIN`, `GOAL_H`, `HUMAN_VMAX`, `TURN_RATE`, `TRO_COST` (the T-RO cost), `MAX_ITER`, `BUDGET_MS`, `TRACE=i` change the configuration or print episode i). With a third argument the observations are written there
 //! (one JSON line each: robot, goal, humans, walls) for offline solve-time measurements.
 
 use std::io::Write;
@@ -119,6 +119,10 @@ fn main() {
     }
     if let Ok(p) = std::env::var("TURN_RATE") {
         config.weights.turn_rate = p.parse().expect("TURN_RATE");
+    }
+    if std::env::var("TRO_COST").is_ok() {
+        config.weights = sicnav_mpc::Weights::tro();
+        config.scale_stage_costs_by_dt = false;
     }
     if let Ok(p) = std::env::var("MAX_ITER") {
         config.max_iterations = p.parse().expect("MAX_ITER");
