@@ -67,7 +67,7 @@ fn bench(c: &mut Criterion) {
         std::env::args().any(|a| a == "--test") || !std::env::args().any(|a| a == "--bench");
     let episodes = if quick { 1 } else { 10 };
     let mut group = c.benchmark_group("mpc_step");
-    let presets: [(&str, MpcConfig); 6] = [
+    let presets: [(&str, MpcConfig); 7] = [
         ("mpc-cvmm", MpcConfig::reference()),
         ("mpc-cvmm", MpcConfig::paper()),
         ("sicnav-cvg", MpcConfig::sicnav_cvg()),
@@ -78,6 +78,7 @@ fn bench(c: &mut Criterion) {
                 ..MpcConfig::sicnav_cvg()
             },
         ),
+        ("sicnav-tro", MpcConfig::sicnav_tro()),
         // 15 joint samples (top 15 of 100 by the KDE) from the built-in noisy
         // constant-velocity predictor; the prediction and KDE are inside the timed call.
         ("sicnav-jmid", MpcConfig::sicnav_jmid()),
