@@ -385,6 +385,29 @@ fn complementarity_pair_by_relaxation() {
     assert!(s.info.mpcc_outer >= 2);
 }
 
+/// The solver keeps the MPCC wrapper's structure across solves; a changed bound of a pair's
+/// side must be seen by the next solve (the pair then reads `(x0 − ½)(x1 − ½) = 0`).
+#[test]
+fn a_changed_side_bound_is_seen_by_the_next_solve() {
+    let mut p = Toy::new(&[1.0, 1.0]);
+    p.lower = vec![0.0, 0.0];
+    p.x0 = vec![1.0, 0.5];
+    p.pairs = vec![ComplementarityPair {
+        a: ComplementaritySide::Variable(0),
+        b: ComplementaritySide::Variable(1),
+    }];
+    let mut solver = Solver::new(p, Settings::default()).unwrap();
+    let first = solver.solve().unwrap();
+    assert!((first.info.objective - 1.0).abs() < 1e-6, "{:?}", first.x);
+    solver.problem_mut().lower = vec![0.5, 0.5];
+    solver.problem_mut().x0 = vec![1.0, 0.7];
+    let second = solver.solve().unwrap();
+    assert_eq!(second.status(), Status::Solved, "{:?}", second.info);
+    assert!((second.info.objective - 0.25).abs() < 1e-6, "{:?}", second.x);
+    assert!(second.info.complementarity_pairs <= 1e-7);
+    assert!((second.x[0] - 0.5).min(second.x[1] - 0.5).abs() < 1e-7, "{:?}", second.x);
+}
+
 #[test]
 fn complementarity_with_a_constraint_side() {
     // min (x0 − 2)² + (x1 − 1)²  s.t.  0 ≤ x0 ⊥ (x0 + x1 − 1) ≥ 0: at (2, 1) the row is 2 > 0

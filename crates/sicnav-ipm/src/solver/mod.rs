@@ -56,7 +56,7 @@ pub use status::{Info, IterationRecord, Solution, Status, Timings};
 
 use self::core::{Algorithm, Outcome, StartPoint};
 use kkt::{DenseLdl, KktBackend, KktError, KktPattern, SparseLdl};
-use mpcc::MpccNlp;
+use mpcc::{MpccNlp, MpccStructure};
 use problem_data::Kind;
 use problem_data::ProblemData;
 
@@ -171,7 +171,8 @@ fn build_pattern(
         }
     } else {
         // The structure does not depend on the penalty / relaxation parameter.
-        let w = MpccNlp::new(problem, pairs, mixed, mpcc, 1.0)?;
+        let st = MpccStructure::new(problem, pairs, mixed)?;
+        let w = MpccNlp::new(problem, &st, mpcc, 1.0);
         let (jr, jc) = w.jacobian_structure();
         let (hr, hc) = w.hessian_structure();
         KktPattern {
@@ -200,6 +201,8 @@ pub struct Solver<P: Nlp> {
     pattern: KktPattern,
     /// The complementarity strategy `pattern` was built for (relaxation adds rows).
     pattern_mpcc: MpccStrategy,
+    /// The structure of the MPCC wrapper, kept across solves while the bounds stay the same.
+    mpcc_structure: Option<MpccStructure>,
     warm: Option<WarmStart>,
     record: bool,
 }
@@ -235,6 +238,7 @@ impl<P: Nlp> Solver<P> {
             mixed,
             kkt,
             pattern,
+            mpcc_structure: None,
             warm: None,
             record: false,
         })
@@ -349,17 +353,16 @@ impl<P: Nlp> Solver<P> {
             if let Some(y) = start.y.as_mut() {
                 y.iter_mut().for_each(|v| *v *= y_sign);
             }
+            // Reused while the bounds stay the same; put back after the outer loop.
+            let structure = match self.mpcc_structure.take() {
+                Some(s) if s.matches(&self.problem) => s,
+                _ => MpccStructure::new(&self.problem, &self.pairs, &self.mixed)?,
+            };
             let mut total: Option<Solution> = None;
             let mut outer = 0;
-            loop {
+            let solution = loop {
                 outer += 1;
-                let w = MpccNlp::new(
-                    &self.problem,
-                    &self.pairs,
-                    &self.mixed,
-                    self.settings.mpcc,
-                    param,
-                )?;
+                let w = MpccNlp::new(&self.problem, &structure, self.settings.mpcc, param);
                 let (nw, mw) = (w.num_vars(), w.num_cons());
                 // The wrapper may have more variables (mixed splits) and rows (relaxation).
                 if let Some(x) = start.x.as_mut() {
@@ -433,7 +436,9 @@ impl<P: Nlp> Solver<P> {
                     }
                 }
                 total = Some(sol);
-            }
+            };
+            self.mpcc_structure = Some(structure);
+            solution
         };
         solution.info.timings.total = t0.elapsed();
         solution.info.linear_solver = self.kkt.name();

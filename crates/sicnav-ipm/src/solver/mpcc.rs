@@ -162,12 +162,13 @@ fn remember(at: &mut Option<Vec<f64>>, x: &[f64]) {
     v.extend_from_slice(x);
 }
 
-/// The smoothed problem for one value of the penalty `π` or relaxation `t`.
-pub(crate) struct MpccNlp<'a> {
-    base: &'a dyn Nlp,
+/// The structure of the smoothed problem of one base problem and set of pairs: the resolved
+/// sides, the Jacobian rows of the constraint sides and the extra Hessian pattern. It depends
+/// on the base problem's bounds (which side of each pair is bounded, and where) and structure,
+/// not on its values, so a [`crate::Solver`] builds it once and reuses it while the bounds
+/// stay the same ([`MpccStructure::matches`]).
+pub(crate) struct MpccStructure {
     pairs: Vec<(Side, Side)>,
-    mode: MpccStrategy,
-    param: f64,
     /// Variables: the base problem's `nb`, then `w⁺, w⁻` of each mixed condition.
     nb: usize,
     n: usize,
@@ -186,16 +187,29 @@ pub(crate) struct MpccNlp<'a> {
     /// For each pair: the slot in `extra_hess` of each cross term `(∂a entry, ∂b entry)`,
     /// row-major over the side gradients' entries.
     cross_slots: Vec<Vec<usize>>,
+    /// The base bounds the sides were resolved against.
+    bounds: Bounds,
+}
+
+/// The smoothed problem for one value of the penalty `π` or relaxation `t`.
+pub(crate) struct MpccNlp<'a> {
+    base: &'a dyn Nlp,
+    st: &'a MpccStructure,
+    mode: MpccStrategy,
+    param: f64,
     scratch: RefCell<Scratch>,
 }
 
-impl<'a> MpccNlp<'a> {
+impl MpccStructure {
+    /// The structure for `pairs` and `mixed` of `base`.
+    ///
+    /// # Errors
+    /// [`SolverError::Complementarity`] for a side out of range or without exactly one finite
+    /// bound, or a malformed mixed condition.
     pub(crate) fn new(
-        base: &'a dyn Nlp,
+        base: &dyn Nlp,
         pairs: &[ComplementarityPair],
         mixed: &[MixedComplementarity],
-        mode: MpccStrategy,
-        param: f64,
     ) -> Result<Self, SolverError> {
         let (nb, m) = (base.num_vars(), base.num_cons());
         let n = nb + 2 * mixed.len();
@@ -205,7 +219,7 @@ impl<'a> MpccNlp<'a> {
             .enumerate()
             .map(|(k, p)| Ok((resolve(&bounds, p.a, k)?, resolve(&bounds, p.b, k)?)))
             .collect::<Result<Vec<_>, SolverError>>()?;
-        let Bounds { xl, xu, cl, cu, .. } = bounds;
+        let (xl, xu, cl, cu) = (&bounds.xl, &bounds.xu, &bounds.cl, &bounds.cu);
         for (k, mc) in mixed.iter().enumerate() {
             let (j, i) = (mc.variable, mc.constraint);
             let index = pairs.len() + k;
@@ -270,11 +284,8 @@ impl<'a> MpccNlp<'a> {
             }
             cross_slots.push(slots);
         }
-        Ok(MpccNlp {
-            base,
+        Ok(MpccStructure {
             pairs: resolved,
-            mode,
-            param,
             nb,
             n,
             m,
@@ -284,31 +295,64 @@ impl<'a> MpccNlp<'a> {
                 .collect(),
             obj_sign: if base.maximize() { -1.0 } else { 1.0 },
             base_hess_len: base.hessian_structure().0.len(),
-            scratch: RefCell::new(Scratch {
-                c: vec![0.0; m],
-                jac: vec![0.0; base_jac.0.len()],
-                lambda: vec![0.0; m],
-                c_at: None,
-                jac_at: None,
-            }),
             base_jac,
             row_entries,
             extra_hess,
             product_cols,
             cross_slots,
+            bounds,
         })
+    }
+
+    /// Whether this structure still fits `base`: same sizes and bitwise the same bounds (the
+    /// structures of the callbacks are fixed for a solver's lifetime).
+    pub(crate) fn matches(&self, base: &dyn Nlp) -> bool {
+        if base.num_vars() != self.nb || base.num_cons() != self.m {
+            return false;
+        }
+        let now = Bounds::of(base);
+        let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+        same(&now.xl, &self.bounds.xl)
+            && same(&now.xu, &self.bounds.xu)
+            && same(&now.cl, &self.bounds.cl)
+            && same(&now.cu, &self.bounds.cu)
+    }
+}
+
+impl<'a> MpccNlp<'a> {
+    /// The smoothed problem of `base` with structure `st` (built for `base`) at the penalty or
+    /// relaxation `param`.
+    pub(crate) fn new(
+        base: &'a dyn Nlp,
+        st: &'a MpccStructure,
+        mode: MpccStrategy,
+        param: f64,
+    ) -> Self {
+        MpccNlp {
+            base,
+            st,
+            mode,
+            param,
+            scratch: RefCell::new(Scratch {
+                c: vec![0.0; st.m],
+                jac: vec![0.0; st.base_jac.0.len()],
+                lambda: vec![0.0; st.m],
+                c_at: None,
+                jac_at: None,
+            }),
+        }
     }
 
     /// Extends a point of the base problem (length `nb`) with the split variables `w⁺, w⁻`
     /// of the mixed conditions (from `c(x)`); longer points are left as they are.
     pub(crate) fn extend_point(&self, x: &mut Vec<f64>) {
-        if x.len() != self.nb {
-            x.resize(self.n, 0.0);
+        if x.len() != self.st.nb {
+            x.resize(self.st.n, 0.0);
             return;
         }
-        let mut c = vec![0.0; self.m];
+        let mut c = vec![0.0; self.st.m];
         self.base.constraints(x, &mut c);
-        for &(_, i) in &self.mixed {
+        for &(_, i) in &self.st.mixed {
             let ci = if c[i].is_finite() { c[i] } else { 0.0 };
             x.push(ci.max(0.0));
             x.push((-ci).max(0.0));
@@ -333,7 +377,7 @@ impl<'a> MpccNlp<'a> {
         match s.side {
             ComplementaritySide::Variable(j) => f(j, s.sign),
             ComplementaritySide::Constraint(i) => {
-                for &(c, k) in &self.row_entries[i] {
+                for &(c, k) in &self.st.row_entries[i] {
                     f(c, s.sign * sc.jac[k]);
                 }
             }
@@ -342,7 +386,7 @@ impl<'a> MpccNlp<'a> {
 
     /// Base constraints at `x` into the scratch, unless they are there already.
     fn ensure_constraints(&self, x: &[f64], sc: &mut Scratch) {
-        let xb = &x[..self.nb];
+        let xb = &x[..self.st.nb];
         if !same_point(&sc.c_at, xb) {
             self.base.constraints(xb, &mut sc.c);
             remember(&mut sc.c_at, xb);
@@ -352,7 +396,7 @@ impl<'a> MpccNlp<'a> {
     /// Base constraints and Jacobian at `x` into the scratch, unless they are there already.
     fn ensure_jacobian(&self, x: &[f64], sc: &mut Scratch) {
         self.ensure_constraints(x, sc);
-        let xb = &x[..self.nb];
+        let xb = &x[..self.st.nb];
         if !same_point(&sc.jac_at, xb) {
             self.base.jacobian_values(xb, &mut sc.jac);
             remember(&mut sc.jac_at, xb);
@@ -363,7 +407,8 @@ impl<'a> MpccNlp<'a> {
     fn product_values(&self, x: &[f64]) -> Vec<f64> {
         let mut sc = self.scratch.borrow_mut();
         self.ensure_constraints(x, &mut sc);
-        self.pairs
+        self.st
+            .pairs
             .iter()
             .map(|(a, b)| self.side_value(a, x, &sc) * self.side_value(b, x, &sc))
             .collect()
@@ -374,7 +419,7 @@ impl<'a> MpccNlp<'a> {
     fn product_gradients(&self, x: &[f64], mut f: impl FnMut(usize, usize, f64)) {
         let mut sc = self.scratch.borrow_mut();
         self.ensure_jacobian(x, &mut sc);
-        for (k, (a, b)) in self.pairs.iter().enumerate() {
+        for (k, (a, b)) in self.st.pairs.iter().enumerate() {
             let (va, vb) = (self.side_value(a, x, &sc), self.side_value(b, x, &sc));
             self.side_gradient(a, &sc, |c, d| f(k, c, vb * d));
             self.side_gradient(b, &sc, |c, d| f(k, c, va * d));
@@ -384,26 +429,28 @@ impl<'a> MpccNlp<'a> {
 
 impl NlpCallbacks for MpccNlp<'_> {
     fn num_vars(&self) -> usize {
-        self.n
+        self.st.n
     }
     fn num_cons(&self) -> usize {
         if self.relaxation() {
-            self.m + self.pairs.len()
+            self.st.m + self.st.pairs.len()
         } else {
-            self.m
+            self.st.m
         }
     }
     fn objective(&self, x: &[f64]) -> f64 {
-        let f = self.obj_sign * self.base.objective(&x[..self.nb]);
+        let f = self.st.obj_sign * self.base.objective(&x[..self.st.nb]);
         if self.relaxation() {
             return f;
         }
         f + self.param * self.product_values(x).iter().sum::<f64>()
     }
     fn gradient(&self, x: &[f64], g: &mut [f64]) {
-        self.base.gradient(&x[..self.nb], &mut g[..self.nb]);
-        g[..self.nb].iter_mut().for_each(|v| *v *= self.obj_sign);
-        g[self.nb..].iter_mut().for_each(|v| *v = 0.0);
+        self.base.gradient(&x[..self.st.nb], &mut g[..self.st.nb]);
+        g[..self.st.nb]
+            .iter_mut()
+            .for_each(|v| *v *= self.st.obj_sign);
+        g[self.st.nb..].iter_mut().for_each(|v| *v = 0.0);
         if !self.relaxation() {
             self.product_gradients(x, |_, c, v| g[c] += self.param * v);
         }
@@ -412,27 +459,27 @@ impl NlpCallbacks for MpccNlp<'_> {
         {
             let mut sc = self.scratch.borrow_mut();
             self.ensure_constraints(x, &mut sc);
-            c[..self.m].copy_from_slice(&sc.c);
+            c[..self.st.m].copy_from_slice(&sc.c);
         }
-        for (k, &(_, i)) in self.mixed.iter().enumerate() {
-            c[i] += -x[self.nb + 2 * k] + x[self.nb + 2 * k + 1];
+        for (k, &(_, i)) in self.st.mixed.iter().enumerate() {
+            c[i] += -x[self.st.nb + 2 * k] + x[self.st.nb + 2 * k + 1];
         }
         if self.relaxation() {
             for (k, p) in self.product_values(x).into_iter().enumerate() {
-                c[self.m + k] = p;
+                c[self.st.m + k] = p;
             }
         }
     }
     fn jacobian_structure(&self) -> (Vec<usize>, Vec<usize>) {
-        let (mut r, mut c) = self.base_jac.clone();
-        for (k, &(_, i)) in self.mixed.iter().enumerate() {
+        let (mut r, mut c) = self.st.base_jac.clone();
+        for (k, &(_, i)) in self.st.mixed.iter().enumerate() {
             r.extend([i, i]);
-            c.extend([self.nb + 2 * k, self.nb + 2 * k + 1]);
+            c.extend([self.st.nb + 2 * k, self.st.nb + 2 * k + 1]);
         }
         if self.relaxation() {
-            for (k, cols) in self.product_cols.iter().enumerate() {
+            for (k, cols) in self.st.product_cols.iter().enumerate() {
                 for &j in cols {
-                    r.push(self.m + k);
+                    r.push(self.st.m + k);
                     c.push(j);
                 }
             }
@@ -440,22 +487,22 @@ impl NlpCallbacks for MpccNlp<'_> {
         (r, c)
     }
     fn jacobian_values(&self, x: &[f64], vals: &mut [f64]) {
-        let nj = self.base_jac.0.len();
+        let nj = self.st.base_jac.0.len();
         {
             let mut sc = self.scratch.borrow_mut();
             self.ensure_jacobian(x, &mut sc);
             vals[..nj].copy_from_slice(&sc.jac);
         }
-        for k in 0..self.mixed.len() {
+        for k in 0..self.st.mixed.len() {
             vals[nj + 2 * k] = -1.0;
             vals[nj + 2 * k + 1] = 1.0;
         }
         if self.relaxation() {
-            let mut grads: Vec<BTreeMap<usize, f64>> = vec![BTreeMap::new(); self.pairs.len()];
+            let mut grads: Vec<BTreeMap<usize, f64>> = vec![BTreeMap::new(); self.st.pairs.len()];
             self.product_gradients(x, |k, c, v| *grads[k].entry(c).or_insert(0.0) += v);
-            let mut pos = nj + 2 * self.mixed.len();
+            let mut pos = nj + 2 * self.st.mixed.len();
             for (k, g) in grads.iter().enumerate() {
-                for &j in &self.product_cols[k] {
+                for &j in &self.st.product_cols[k] {
                     vals[pos] = g.get(&j).copied().unwrap_or(0.0);
                     pos += 1;
                 }
@@ -464,7 +511,7 @@ impl NlpCallbacks for MpccNlp<'_> {
     }
     fn hessian_structure(&self) -> (Vec<usize>, Vec<usize>) {
         let (mut r, mut c) = self.base.hessian_structure();
-        for &(i, j) in &self.extra_hess {
+        for &(i, j) in &self.st.extra_hess {
             r.push(i);
             c.push(j);
         }
@@ -474,14 +521,14 @@ impl NlpCallbacks for MpccNlp<'_> {
         let mut sc = self.scratch.borrow_mut();
         self.ensure_jacobian(x, &mut sc);
         let mut lam = std::mem::take(&mut sc.lambda);
-        lam.copy_from_slice(&lambda[..self.m]);
-        let extra = &mut vals[self.base_hess_len..];
+        lam.copy_from_slice(&lambda[..self.st.m]);
+        let extra = &mut vals[self.st.base_hess_len..];
         extra.iter_mut().for_each(|v| *v = 0.0);
         let mut ga: Vec<(usize, f64)> = Vec::new();
         let mut gb: Vec<(usize, f64)> = Vec::new();
-        for (k, (a, b)) in self.pairs.iter().enumerate() {
+        for (k, (a, b)) in self.st.pairs.iter().enumerate() {
             let w = if self.relaxation() {
-                lambda[self.m + k]
+                lambda[self.st.m + k]
             } else {
                 sigma * self.param
             };
@@ -501,7 +548,7 @@ impl NlpCallbacks for MpccNlp<'_> {
             gb.clear();
             self.side_gradient(a, &sc, |c, d| ga.push((c, d)));
             self.side_gradient(b, &sc, |c, d| gb.push((c, d)));
-            let slots = &self.cross_slots[k];
+            let slots = &self.st.cross_slots[k];
             for (ia, &(ca, da)) in ga.iter().enumerate() {
                 for (ib, &(cb, db)) in gb.iter().enumerate() {
                     let slot = slots[ia * gb.len() + ib];
@@ -512,10 +559,10 @@ impl NlpCallbacks for MpccNlp<'_> {
             }
         }
         self.base.hessian_values(
-            &x[..self.nb],
-            sigma * self.obj_sign,
+            &x[..self.st.nb],
+            sigma * self.st.obj_sign,
             &lam,
-            &mut vals[..self.base_hess_len],
+            &mut vals[..self.st.base_hess_len],
         );
         sc.lambda = lam;
     }
@@ -524,34 +571,36 @@ impl NlpCallbacks for MpccNlp<'_> {
 impl Nlp for MpccNlp<'_> {
     fn variable_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
         self.base
-            .variable_bounds(&mut lower[..self.nb], &mut upper[..self.nb]);
-        lower[self.nb..].iter_mut().for_each(|v| *v = 0.0);
-        upper[self.nb..].iter_mut().for_each(|v| *v = f64::INFINITY);
+            .variable_bounds(&mut lower[..self.st.nb], &mut upper[..self.st.nb]);
+        lower[self.st.nb..].iter_mut().for_each(|v| *v = 0.0);
+        upper[self.st.nb..]
+            .iter_mut()
+            .for_each(|v| *v = f64::INFINITY);
     }
     fn constraint_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
         self.base
-            .constraint_bounds(&mut lower[..self.m], &mut upper[..self.m]);
-        for &(_, i) in &self.mixed {
+            .constraint_bounds(&mut lower[..self.st.m], &mut upper[..self.st.m]);
+        for &(_, i) in &self.st.mixed {
             lower[i] = 0.0;
             upper[i] = 0.0;
         }
-        for k in self.m..lower.len() {
+        for k in self.st.m..lower.len() {
             lower[k] = f64::NEG_INFINITY;
             upper[k] = self.param;
         }
     }
     fn initial_point(&self, x: &mut [f64]) {
-        self.base.initial_point(&mut x[..self.nb]);
-        let mut c = vec![0.0; self.m];
-        self.base.constraints(&x[..self.nb], &mut c);
-        for (k, &(_, i)) in self.mixed.iter().enumerate() {
+        self.base.initial_point(&mut x[..self.st.nb]);
+        let mut c = vec![0.0; self.st.m];
+        self.base.constraints(&x[..self.st.nb], &mut c);
+        for (k, &(_, i)) in self.st.mixed.iter().enumerate() {
             let ci = if c[i].is_finite() { c[i] } else { 0.0 };
-            x[self.nb + 2 * k] = ci.max(0.0);
-            x[self.nb + 2 * k + 1] = (-ci).max(0.0);
+            x[self.st.nb + 2 * k] = ci.max(0.0);
+            x[self.st.nb + 2 * k + 1] = (-ci).max(0.0);
         }
     }
     fn initial_duals(&self, y: &mut [f64]) -> bool {
-        let m = self.m;
+        let m = self.st.m;
         y[m..].iter_mut().for_each(|v| *v = 0.0);
         self.base.initial_duals(&mut y[..m])
     }
