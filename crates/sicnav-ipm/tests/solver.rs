@@ -385,6 +385,30 @@ fn complementarity_pair_by_relaxation() {
     assert!(s.info.mpcc_outer >= 2);
 }
 
+/// The objective's sense is read at every solve, not kept with the MPCC wrapper's
+/// structure: minimising then maximising `(x0 − 1)² + (x1 − 1)²` on `[0, 2]²` (upper bounds as rows) with
+/// `x0 ⊥ x1` gives 1 and then 2.
+#[test]
+fn a_changed_objective_sense_is_seen_by_the_next_solve() {
+    let mut p = Toy::new(&[1.0, 1.0])
+        .row(&[(0, 1.0)], f64::NEG_INFINITY, 2.0)
+        .row(&[(1, 1.0)], f64::NEG_INFINITY, 2.0);
+    p.lower = vec![0.0, 0.0];
+    p.x0 = vec![1.0, 0.5];
+    p.pairs = vec![ComplementarityPair {
+        a: ComplementaritySide::Variable(0),
+        b: ComplementaritySide::Variable(1),
+    }];
+    let mut solver = Solver::new(p, Settings::default()).unwrap();
+    let first = solver.solve().unwrap();
+    assert!((first.info.objective - 1.0).abs() < 1e-6, "{:?}", first.x);
+    solver.problem_mut().maximize = true;
+    solver.problem_mut().x0 = vec![1.5, 0.2];
+    let second = solver.solve().unwrap();
+    assert!(second.status().is_solved(), "{:?}", second.info);
+    assert!((second.info.objective - 2.0).abs() < 1e-6, "{:?}", second.x);
+}
+
 /// The solver keeps the MPCC wrapper's structure across solves; a changed bound of a pair's
 /// side must be seen by the next solve (the pair then reads `(x0 − ½)(x1 − ½) = 0`).
 #[test]
@@ -403,9 +427,17 @@ fn a_changed_side_bound_is_seen_by_the_next_solve() {
     solver.problem_mut().x0 = vec![1.0, 0.7];
     let second = solver.solve().unwrap();
     assert_eq!(second.status(), Status::Solved, "{:?}", second.info);
-    assert!((second.info.objective - 0.25).abs() < 1e-6, "{:?}", second.x);
+    assert!(
+        (second.info.objective - 0.25).abs() < 1e-6,
+        "{:?}",
+        second.x
+    );
     assert!(second.info.complementarity_pairs <= 1e-7);
-    assert!((second.x[0] - 0.5).min(second.x[1] - 0.5).abs() < 1e-7, "{:?}", second.x);
+    assert!(
+        (second.x[0] - 0.5).min(second.x[1] - 0.5).abs() < 1e-7,
+        "{:?}",
+        second.x
+    );
 }
 
 #[test]

@@ -175,7 +175,6 @@ pub(crate) struct MpccStructure {
     m: usize,
     /// Mixed conditions `(j, i)`.
     mixed: Vec<(usize, usize)>,
-    obj_sign: f64,
     base_jac: (Vec<usize>, Vec<usize>),
     base_hess_len: usize,
     /// For each base row: the Jacobian entries `(column, entry index)`.
@@ -195,6 +194,8 @@ pub(crate) struct MpccStructure {
 pub(crate) struct MpccNlp<'a> {
     base: &'a dyn Nlp,
     st: &'a MpccStructure,
+    /// `−1` for a maximisation (read at every solve: it is a value, not a structure).
+    obj_sign: f64,
     mode: MpccStrategy,
     param: f64,
     scratch: RefCell<Scratch>,
@@ -293,7 +294,6 @@ impl MpccStructure {
                 .iter()
                 .map(|mc| (mc.variable, mc.constraint))
                 .collect(),
-            obj_sign: if base.maximize() { -1.0 } else { 1.0 },
             base_hess_len: base.hessian_structure().0.len(),
             base_jac,
             row_entries,
@@ -331,6 +331,7 @@ impl<'a> MpccNlp<'a> {
         MpccNlp {
             base,
             st,
+            obj_sign: if base.maximize() { -1.0 } else { 1.0 },
             mode,
             param,
             scratch: RefCell::new(Scratch {
@@ -439,7 +440,7 @@ impl NlpCallbacks for MpccNlp<'_> {
         }
     }
     fn objective(&self, x: &[f64]) -> f64 {
-        let f = self.st.obj_sign * self.base.objective(&x[..self.st.nb]);
+        let f = self.obj_sign * self.base.objective(&x[..self.st.nb]);
         if self.relaxation() {
             return f;
         }
@@ -447,9 +448,7 @@ impl NlpCallbacks for MpccNlp<'_> {
     }
     fn gradient(&self, x: &[f64], g: &mut [f64]) {
         self.base.gradient(&x[..self.st.nb], &mut g[..self.st.nb]);
-        g[..self.st.nb]
-            .iter_mut()
-            .for_each(|v| *v *= self.st.obj_sign);
+        g[..self.st.nb].iter_mut().for_each(|v| *v *= self.obj_sign);
         g[self.st.nb..].iter_mut().for_each(|v| *v = 0.0);
         if !self.relaxation() {
             self.product_gradients(x, |_, c, v| g[c] += self.param * v);
@@ -560,7 +559,7 @@ impl NlpCallbacks for MpccNlp<'_> {
         }
         self.base.hessian_values(
             &x[..self.st.nb],
-            sigma * self.st.obj_sign,
+            sigma * self.obj_sign,
             &lam,
             &mut vals[..self.st.base_hess_len],
         );
