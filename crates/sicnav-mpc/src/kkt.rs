@@ -181,6 +181,13 @@ impl KktGroup {
         (idx, val, len)
     }
 
+    /// The ORCA line of line `j` at the local inputs `z`: normal `n` and offset `b` of the
+    /// half-plane `n·v ≥ b` (relaxed by `σξ` where [`LineKind::is_agent`]).
+    pub(crate) fn line_at(&self, j: usize, z: &[f64], p: &KktParams) -> ([f64; 2], f64) {
+        let (_, th, len) = self.theta_values(j, z);
+        line_value(self.kinds[j], &th[..len], &p.line)
+    }
+
     /// Local inputs each row depends on.
     pub(crate) fn supports(&self) -> Vec<Vec<usize>> {
         let s = self.shape;

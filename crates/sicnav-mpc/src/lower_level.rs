@@ -10,7 +10,7 @@
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
-use crate::human_lines::{line_value, pref_velocity};
+use crate::human_lines::pref_velocity;
 use crate::kkt::{KktGroup, KktParams, PA, VA};
 use sicnav_orca::Vector2;
 
@@ -36,12 +36,7 @@ pub(crate) fn solve_lower_level(
     let sigma = p.sigma;
     let va = [z[VA], z[VA + 1]];
     let vp = pref_velocity(Vector2::new(z[PA], z[PA + 1]), group.goal(z), p.dt, p.v_max);
-    let lines: Vec<([f64; 2], f64)> = (0..nl)
-        .map(|j| {
-            let th: Vec<f64> = s.theta(j).iter().map(|&i| z[i]).collect();
-            line_value(group.kinds[j], &th, &p.line)
-        })
-        .collect();
+    let lines: Vec<([f64; 2], f64)> = (0..nl).map(|j| group.line_at(j, z, p)).collect();
     let pm = CscMatrix::new(
         4,
         4,

@@ -19,13 +19,14 @@
 //! on the perturbed KKT conditions `∇f − Jᵀλ = 0`, `g − s = 0`, `SΛe = σμe`; the Newton
 //! system is reduced to the 4 × 4 positive definite `(∇²f − Σλ_i∇²g_i + JᵀS⁻¹ΛJ)Δx = r`
 //! and solved by Cholesky; one step length for all variables (fraction to the boundary
-//! 0.99). It stops when the dual residual is below 1e-10 relative to its largest term, the
-//! primal one below 1e-10 and `μ` below 1e-12,
+//! 0.99). It stops when the dual residual (in the transcription's scaling) is below 1e-10
+//! relative to its largest term, the primal one below 1e-10 and every product `s_i λ_i`
+//! below 1e-12,
 //! or fails (`None`) after 60 iterations, on a non-finite value or a singular system; the
 //! caller then falls back to Clarabel ([`crate::lower_level`]), which also certifies
 //! infeasibility. Clarabel remains the independent reference of [`crate::verify`].
 
-use crate::human_lines::{line_value, pref_velocity, MAX_THETA};
+use crate::human_lines::pref_velocity;
 use crate::kkt::{KktGroup, KktParams, PA, VA};
 use crate::lower_level::LowerLevelSolution;
 use sicnav_orca::Vector2;
@@ -35,7 +36,7 @@ const MAX_ITER: usize = 60;
 /// Tolerance on the dual residual `‖∇f − Jᵀλ‖∞` (relative to its largest term, at least 1)
 /// and on the primal one `‖g − s‖∞`.
 const TOL: f64 = 1e-10;
-/// Tolerance on the complementarity `μ = sᵀλ / m`.
+/// Tolerance on the complementarity `max_i s_i λ_i`.
 const TOL_MU: f64 = 1e-12;
 /// Fraction to the boundary.
 const TAU: f64 = 0.99;
@@ -161,12 +162,14 @@ impl Newton<'_> {
 }
 
 /// The solution `(x, λ)` of `min ½xᵀdiag(p)x + qᵀx  s.t. rows ≥ 0` (see the module doc),
-/// or `None`.
+/// or `None`. The dual residual is tested with its entries weighted by `dual_scale` (the
+/// scaling of the rows the caller needs accurate).
 fn solve_dense(
     p: [f64; 4],
     q: [f64; 4],
     rows: &[Row],
     x0: [f64; 4],
+    dual_scale: [f64; 4],
 ) -> Option<([f64; 4], Vec<f64>)> {
     let m = rows.len();
     let mut x = x0;
@@ -192,7 +195,12 @@ fn solve_dense(
         }
         let rp: Vec<f64> = (0..m).map(|i| g[i] - s[i]).collect();
         let mu = s.iter().zip(&lam).map(|(a, b)| a * b).sum::<f64>() / m.max(1) as f64;
-        let rd_max = rd.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let compl_max = s.iter().zip(&lam).fold(0.0f64, |a, (s, l)| a.max(s * l));
+        // The ξ, ξ2 entries in the transcription's scaling (its rows 4–5 are divided by σ).
+        let rd_max = rd
+            .iter()
+            .zip(&dual_scale)
+            .fold(0.0f64, |a, (v, w)| a.max(v.abs() * w));
         let rp_max = rp.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         if !(rd_max.is_finite() && rp_max.is_finite() && mu.is_finite()) {
             return None;
@@ -201,11 +209,12 @@ fn solve_dense(
         // conflict, and 200σ²ξ with it).
         let mut scale = 1.0f64;
         for c in 0..4 {
-            scale = scale.max((p[c] * x[c]).abs()).max(q[c].abs());
+            let w = dual_scale[c];
+            scale = scale.max((p[c] * x[c]).abs() * w).max(q[c].abs() * w);
             let jl: f64 = (0..m).map(|i| (lam[i] * jac[i][c]).abs()).sum();
-            scale = scale.max(jl);
+            scale = scale.max(jl * w);
         }
-        if rd_max <= TOL * scale && rp_max <= TOL && mu <= TOL_MU {
+        if rd_max <= TOL * scale && rp_max <= TOL && compl_max <= TOL_MU {
             return Some((x, lam));
         }
         // Reduced matrix H + Jᵀ S⁻¹ Λ J, H = diag(p) + 2 Σ λ_i ρ_i diag(1, 1, 0, 0).
@@ -272,12 +281,7 @@ pub(crate) fn solve_lower_level_ipm(
     let vp = pref_velocity(Vector2::new(z[PA], z[PA + 1]), group.goal(z), p.dt, p.v_max);
     let mut rows = Vec::with_capacity(nl + 4);
     for j in 0..nl {
-        let (idx, len) = s.theta_indices(j);
-        let mut th = [0.0; MAX_THETA];
-        for (v, &i) in th.iter_mut().zip(&idx[..len]) {
-            *v = z[i];
-        }
-        let (n, off) = line_value(group.kinds[j], &th[..len], &p.line);
+        let (n, off) = group.line_at(j, z, p);
         let relax = if group.kinds[j].is_agent() {
             sigma
         } else {
@@ -316,7 +320,9 @@ pub(crate) fn solve_lower_level_ipm(
     } else {
         1.0
     };
-    let (x, lam) = solve_dense(pd, q, &rows, [va[0] * f, va[1] * f, 0.0, 0.0])?;
+    // Stationarity in ξ, ξ2 as the transcription writes it (divided by σ).
+    let dual_scale = [1.0, 1.0, 1.0 / sigma, 1.0 / sigma];
+    let (x, lam) = solve_dense(pd, q, &rows, [va[0] * f, va[1] * f, 0.0, 0.0], dual_scale)?;
     // Transcription order: lines, vmax, acc, ξ, ξ2 (ours: lines, ξ, ξ2, vmax, acc).
     let mut lambda = Vec::with_capacity(nl + 4);
     lambda.extend(lam[..nl].iter().map(|l| l.max(0.0)));
@@ -417,6 +423,41 @@ mod tests {
         assert!(worst_v < 1e-5, "velocities differ by up to {worst_v} m/s");
     }
 
+    /// A NaN anywhere in the states, the goal or the parameters gives `None` (the warm start
+    /// then tries Clarabel and falls back to the clipped current velocity).
+    #[test]
+    fn non_finite_inputs_give_none() {
+        let config = MpcConfig::sicnav_cvg();
+        let mut rng = Rng(3);
+        let p = MpcProblem::new(&config, corridor_data(4, &mut rng));
+        let z = random_point(&p, &mut rng);
+        let kp = *p.kkt_params();
+        let (group, inputs) = &p.groups()[0];
+        let zl = p.group_local(inputs, &z);
+        assert!(solve_lower_level_ipm(group, &zl, &kp).is_some());
+        let s = group.shape;
+        for i in [PA, VA + 1, s.other(0), s.robot() + 2, s.goal()] {
+            let mut bad = zl.clone();
+            bad[i] = f64::NAN;
+            assert!(
+                solve_lower_level_ipm(group, &bad, &kp).is_none(),
+                "NaN at {i}"
+            );
+        }
+        for param in 0..2 {
+            let mut bad = kp;
+            if param == 0 {
+                bad.v_max = f64::NAN;
+            } else {
+                bad.acc2 = f64::INFINITY;
+            }
+            assert!(
+                solve_lower_level_ipm(group, &zl, &bad).is_none(),
+                "parameter {param}"
+            );
+        }
+    }
+
     #[test]
     fn cholesky_solves_and_rejects_indefinite_matrices() {
         let m = [
@@ -450,7 +491,13 @@ mod tests {
             Row::linear([0.0, 0.0, 1.0, 0.0], 0.0),
             Row::linear([0.0, 0.0, 0.0, 1.0], 0.0),
         ];
-        let r = solve_dense([2.0, 2.0, 200.0, 100.0], [0.0; 4], &rows, [0.0; 4]);
+        let r = solve_dense(
+            [2.0, 2.0, 200.0, 100.0],
+            [0.0; 4],
+            &rows,
+            [0.0; 4],
+            [1.0; 4],
+        );
         assert!(r.is_none());
     }
 }

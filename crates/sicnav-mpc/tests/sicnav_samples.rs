@@ -152,9 +152,7 @@ fn sample_planners_reach_the_goal_in_the_corridor() {
 #[test]
 fn sicnav_tro_reaches_the_goal_of_episode_32() {
     let scenario = ScenarioConfig::reference();
-    let mut config = MpcConfig::sicnav_tro();
-    config.time_budget = std::time::Duration::from_millis(300);
-    let mut p = MpcPlanner::new("sicnav-tro", config).expect("config");
+    let mut p = MpcPlanner::new("sicnav-tro", slow(MpcConfig::sicnav_tro())).expect("config");
     let e = run_episode(&scenario, 32, &mut p as &mut dyn Planner).expect("run");
     assert!(
         e.metrics.success && e.metrics.collision_steps == 0,
