@@ -151,41 +151,44 @@ fn make_backend(
     })
 }
 
-/// The validated KKT structure of `problem`, or of its complementarity wrapper.
+/// The validated KKT structure of `problem`, or of its complementarity wrapper (whose
+/// structure is returned too, for the first solve).
 fn build_pattern(
     problem: &dyn Nlp,
     pairs: &[ComplementarityPair],
     mixed: &[MixedComplementarity],
     mpcc: MpccStrategy,
-) -> Result<KktPattern, SolverError> {
-    let pattern = if pairs.is_empty() && mixed.is_empty() {
+) -> Result<(KktPattern, Option<MpccStructure>), SolverError> {
+    let (pattern, structure) = if pairs.is_empty() && mixed.is_empty() {
         let (jr, jc) = problem.jacobian_structure();
         let (hr, hc) = problem.hessian_structure();
-        KktPattern {
+        let pattern = KktPattern {
             n: problem.num_vars(),
             m: problem.num_cons(),
             hess_rows: hr,
             hess_cols: hc,
             jac_rows: jr,
             jac_cols: jc,
-        }
+        };
+        (pattern, None)
     } else {
         // The structure does not depend on the penalty / relaxation parameter.
         let st = MpccStructure::new(problem, pairs, mixed)?;
         let w = MpccNlp::new(problem, &st, mpcc, 1.0);
         let (jr, jc) = w.jacobian_structure();
         let (hr, hc) = w.hessian_structure();
-        KktPattern {
+        let pattern = KktPattern {
             n: w.num_vars(),
             m: w.num_cons(),
             hess_rows: hr,
             hess_cols: hc,
             jac_rows: jr,
             jac_cols: jc,
-        }
+        };
+        (pattern, Some(st))
     };
     kkt::validate_pattern(&pattern)?;
-    Ok(pattern)
+    Ok((pattern, structure))
 }
 
 /// The interior-point solver, built once per problem structure and solved any number of
@@ -228,7 +231,7 @@ impl<P: Nlp> Solver<P> {
         settings.validate()?;
         let pairs = problem.complementarity_pairs();
         let mixed = problem.mixed_complementarity();
-        let pattern = build_pattern(&problem, &pairs, &mixed, settings.mpcc)?;
+        let (pattern, mpcc_structure) = build_pattern(&problem, &pairs, &mixed, settings.mpcc)?;
         let kkt = make_backend(&pattern, &settings)?;
         Ok(Solver {
             pattern_mpcc: settings.mpcc,
@@ -238,7 +241,7 @@ impl<P: Nlp> Solver<P> {
             mixed,
             kkt,
             pattern,
-            mpcc_structure: None,
+            mpcc_structure,
             warm: None,
             record: false,
         })
@@ -310,10 +313,11 @@ impl<P: Nlp> Solver<P> {
             && !(self.pairs.is_empty() && self.mixed.is_empty())
         {
             // The relaxation has rows the penalty has not: new structure, new backend.
-            let pattern =
+            let (pattern, structure) =
                 build_pattern(&self.problem, &self.pairs, &self.mixed, self.settings.mpcc)?;
             self.kkt = make_backend(&pattern, &self.settings)?;
             self.pattern = pattern;
+            self.mpcc_structure = structure;
             self.pattern_mpcc = self.settings.mpcc;
         }
         let warm = self.warm.take();
