@@ -350,8 +350,8 @@ fn settings_builder_sets_fields() {
     assert_eq!(s.max_iter, 7);
 }
 
-/// `min (x0 − 1)² + (x1 − 1)²  s.t.  0 ≤ x0 ⊥ x1 ≥ 0`: local solutions (1, 0) and (0, 1), f = 1.
-fn scholtes_like(strategy: MpccStrategy) -> sicnav_ipm::Solution {
+/// `min (x0 − 1)² + (x1 − 1)²  s.t.  0 ≤ x0 ⊥ x1 ≥ 0`, started at (1, ½).
+fn scholtes_toy() -> Toy {
     let mut p = Toy::new(&[1.0, 1.0]);
     p.lower = vec![0.0, 0.0];
     p.x0 = vec![1.0, 0.5];
@@ -359,8 +359,13 @@ fn scholtes_like(strategy: MpccStrategy) -> sicnav_ipm::Solution {
         a: ComplementaritySide::Variable(0),
         b: ComplementaritySide::Variable(1),
     }];
+    p
+}
+
+/// `min (x0 − 1)² + (x1 − 1)²  s.t.  0 ≤ x0 ⊥ x1 ≥ 0`: local solutions (1, 0) and (0, 1), f = 1.
+fn scholtes_like(strategy: MpccStrategy) -> sicnav_ipm::Solution {
     solve(
-        p,
+        scholtes_toy(),
         Settings {
             mpcc: strategy,
             ..Settings::default()
@@ -413,14 +418,7 @@ fn a_changed_objective_sense_is_seen_by_the_next_solve() {
 /// side must be seen by the next solve (the pair then reads `(x0 − ½)(x1 − ½) = 0`).
 #[test]
 fn a_changed_side_bound_is_seen_by_the_next_solve() {
-    let mut p = Toy::new(&[1.0, 1.0]);
-    p.lower = vec![0.0, 0.0];
-    p.x0 = vec![1.0, 0.5];
-    p.pairs = vec![ComplementarityPair {
-        a: ComplementaritySide::Variable(0),
-        b: ComplementaritySide::Variable(1),
-    }];
-    let mut solver = Solver::new(p, Settings::default()).unwrap();
+    let mut solver = Solver::new(scholtes_toy(), Settings::default()).unwrap();
     let first = solver.solve().unwrap();
     assert!((first.info.objective - 1.0).abs() < 1e-6, "{:?}", first.x);
     solver.problem_mut().lower = vec![0.5, 0.5];
@@ -596,14 +594,7 @@ fn warm_start_with_mixed_complementarity_and_as_many_rows_as_variables() {
 #[test]
 fn switching_the_complementarity_strategy_rebuilds_the_kkt_solver() {
     // The relaxation adds a row per pair, so the KKT structure of the penalty no longer fits.
-    let mut p = Toy::new(&[1.0, 1.0]);
-    p.lower = vec![0.0, 0.0];
-    p.x0 = vec![1.0, 0.5];
-    p.pairs = vec![ComplementarityPair {
-        a: ComplementaritySide::Variable(0),
-        b: ComplementaritySide::Variable(1),
-    }];
-    let mut solver = Solver::new(p, Settings::default()).unwrap();
+    let mut solver = Solver::new(scholtes_toy(), Settings::default()).unwrap();
     assert_eq!(solver.solve().unwrap().status(), Status::Solved);
     solver
         .set_settings(Settings {
