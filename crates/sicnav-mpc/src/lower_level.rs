@@ -24,6 +24,14 @@ pub(crate) struct LowerLevelSolution {
     pub(crate) lambda: Vec<f64>,
 }
 
+/// The current velocity `v_A` and the preferred velocity `v_pref` of the human of `group` at
+/// the local inputs `z` (§1.4).
+pub(crate) fn velocities(group: &KktGroup, z: &[f64], p: &KktParams) -> ([f64; 2], Vector2<f64>) {
+    let va = [z[VA], z[VA + 1]];
+    let vp = pref_velocity(Vector2::new(z[PA], z[PA + 1]), group.goal(z), p.dt, p.v_max);
+    (va, vp)
+}
+
 /// Solves the lower level of `group` at the stage-`k` states in the local inputs `z` (only
 /// the states are read). `None` if Clarabel fails.
 pub(crate) fn solve_lower_level(
@@ -34,8 +42,7 @@ pub(crate) fn solve_lower_level(
     let s = group.shape;
     let nl = s.lines();
     let sigma = p.sigma;
-    let va = [z[VA], z[VA + 1]];
-    let vp = pref_velocity(Vector2::new(z[PA], z[PA + 1]), group.goal(z), p.dt, p.v_max);
+    let (va, vp) = velocities(group, z, p);
     let lines: Vec<([f64; 2], f64)> = (0..nl).map(|j| group.line_at(j, z, p)).collect();
     let pm = CscMatrix::new(
         4,

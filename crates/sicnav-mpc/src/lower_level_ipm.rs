@@ -26,10 +26,8 @@
 //! caller then falls back to Clarabel ([`crate::lower_level`]), which also certifies
 //! infeasibility. Clarabel remains the independent reference of [`crate::verify`].
 
-use crate::human_lines::pref_velocity;
-use crate::kkt::{KktGroup, KktParams, PA, VA};
-use crate::lower_level::LowerLevelSolution;
-use sicnav_orca::Vector2;
+use crate::kkt::{KktGroup, KktParams};
+use crate::lower_level::{velocities, LowerLevelSolution};
 
 /// Iteration limit.
 const MAX_ITER: usize = 60;
@@ -277,8 +275,7 @@ pub(crate) fn solve_lower_level_ipm(
     let s = group.shape;
     let nl = s.lines();
     let sigma = p.sigma;
-    let va = [z[VA], z[VA + 1]];
-    let vp = pref_velocity(Vector2::new(z[PA], z[PA + 1]), group.goal(z), p.dt, p.v_max);
+    let (va, vp) = velocities(group, z, p);
     let mut rows = Vec::with_capacity(nl + 4);
     for j in 0..nl {
         let (n, off) = group.line_at(j, z, p);
@@ -339,6 +336,7 @@ pub(crate) fn solve_lower_level_ipm(
 mod tests {
     use super::*;
     use crate::config::MpcConfig;
+    use crate::kkt::{PA, VA};
     use crate::lower_level::solve_lower_level;
     use crate::problem::MpcProblem;
     use crate::test_support::{corridor_data, random_point, Rng};
