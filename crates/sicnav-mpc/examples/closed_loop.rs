@@ -121,8 +121,7 @@ fn main() {
         config.weights.turn_rate = p.parse().expect("TURN_RATE");
     }
     if std::env::var("TRO_COST").is_ok() {
-        config.weights = sicnav_mpc::Weights::tro();
-        config.scale_stage_costs_by_dt = false;
+        config = config.with_tro_cost();
     }
     if let Ok(p) = std::env::var("MAX_ITER") {
         config.max_iterations = p.parse().expect("MAX_ITER");

@@ -307,10 +307,16 @@ impl MpcConfig {
     /// beside the goal in a point-stabilisation minimum (Table II notes in docs/mpc.md);
     /// with `R = 0.1` it turns.
     pub fn sicnav_tro() -> Self {
+        Self::sicnav_np().with_tro_cost()
+    }
+
+    /// This configuration with the T-RO code's cost: [`Weights::tro`] and no Δt scaling of
+    /// the stage costs (§1.12).
+    pub fn with_tro_cost(self) -> Self {
         MpcConfig {
             weights: Weights::tro(),
             scale_stage_costs_by_dt: false,
-            ..Self::sicnav_np()
+            ..self
         }
     }
 

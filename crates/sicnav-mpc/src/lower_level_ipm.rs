@@ -173,12 +173,14 @@ fn solve_dense(
     let mut x = x0;
     let mut s: Vec<f64> = rows.iter().map(|r| r.value(&x).max(1.0)).collect();
     let mut lam = vec![1.0; m];
-    let (mut jac, mut g) = (vec![[0.0; 4]; m], vec![0.0; m]);
+    let mut jac = vec![[0.0; 4]; m];
+    // Primal residual g − s, complementarity residuals, steps of s and λ.
+    let (mut rp, mut rc_aff, mut rc) = (vec![0.0; m], vec![0.0; m], vec![0.0; m]);
     let (mut ds, mut dl, mut ds_aff, mut dl_aff) =
         (vec![0.0; m], vec![0.0; m], vec![0.0; m], vec![0.0; m]);
     for _ in 0..MAX_ITER {
         for (i, r) in rows.iter().enumerate() {
-            g[i] = r.value(&x);
+            rp[i] = r.value(&x) - s[i];
             jac[i] = r.gradient(&x);
         }
         // Residuals.
@@ -191,7 +193,6 @@ fn solve_dense(
                 rd[c] -= lam[i] * jac[i][c];
             }
         }
-        let rp: Vec<f64> = (0..m).map(|i| g[i] - s[i]).collect();
         let mu = s.iter().zip(&lam).map(|(a, b)| a * b).sum::<f64>() / m.max(1) as f64;
         let compl_max = s.iter().zip(&lam).fold(0.0f64, |a, (s, l)| a.max(s * l));
         // The ξ, ξ2 entries in the transcription's scaling (its rows 4–5 are divided by σ).
@@ -240,7 +241,9 @@ fn solve_dense(
             rp: &rp,
         };
         // Predictor (affine scaling), then Mehrotra's corrector.
-        let rc_aff: Vec<f64> = (0..m).map(|i| s[i] * lam[i]).collect();
+        for i in 0..m {
+            rc_aff[i] = s[i] * lam[i];
+        }
         sys.direction(&rc_aff, &mut ds_aff, &mut dl_aff)?;
         let a_aff = max_step(&s, &ds_aff).min(max_step(&lam, &dl_aff));
         let mu_aff = (0..m)
@@ -248,9 +251,9 @@ fn solve_dense(
             .sum::<f64>()
             / m.max(1) as f64;
         let sigma = (mu_aff / mu).clamp(0.0, 1.0).powi(3);
-        let rc: Vec<f64> = (0..m)
-            .map(|i| s[i] * lam[i] + ds_aff[i] * dl_aff[i] - sigma * mu)
-            .collect();
+        for i in 0..m {
+            rc[i] = s[i] * lam[i] + ds_aff[i] * dl_aff[i] - sigma * mu;
+        }
         let dx = sys.direction(&rc, &mut ds, &mut dl)?;
         let alpha = max_step(&s, &ds).min(max_step(&lam, &dl));
         for c in 0..4 {
@@ -286,9 +289,7 @@ pub(crate) fn solve_lower_level_ipm(
         };
         rows.push(Row::linear([n[0], n[1], relax, 0.0], off));
     }
-    // σξ ≥ 0 and σξ2 ≥ 0: the transcription's stationarity rows in ξ, ξ2 are divided by σ.
-    rows.push(Row::linear([0.0, 0.0, sigma, 0.0], 0.0));
-    rows.push(Row::linear([0.0, 0.0, 0.0, sigma], 0.0));
+    // In the transcription's order (lines, vmax, acc, ξ, ξ2), so `λ` is its multipliers.
     rows.push(Row {
         a: [0.0; 4],
         b: -p.v_max * p.v_max,
@@ -301,6 +302,9 @@ pub(crate) fn solve_lower_level_ipm(
         rho: 1.0,
         c: va,
     });
+    // σξ ≥ 0 and σξ2 ≥ 0: the transcription's stationarity rows in ξ, ξ2 are divided by σ.
+    rows.push(Row::linear([0.0, 0.0, sigma, 0.0], 0.0));
+    rows.push(Row::linear([0.0, 0.0, 0.0, sigma], 0.0));
     let pd = [2.0, 2.0, 200.0 * sigma * sigma, 100.0 * sigma * sigma];
     let q = [-2.0 * vp.x, -2.0 * vp.y, 0.0, 0.0];
     let finite = rows
@@ -319,11 +323,8 @@ pub(crate) fn solve_lower_level_ipm(
     };
     // Stationarity in ξ, ξ2 as the transcription writes it (divided by σ).
     let dual_scale = [1.0, 1.0, 1.0 / sigma, 1.0 / sigma];
-    let (x, lam) = solve_dense(pd, q, &rows, [va[0] * f, va[1] * f, 0.0, 0.0], dual_scale)?;
-    // Transcription order: lines, vmax, acc, ξ, ξ2 (ours: lines, ξ, ξ2, vmax, acc).
-    let mut lambda = Vec::with_capacity(nl + 4);
-    lambda.extend(lam[..nl].iter().map(|l| l.max(0.0)));
-    lambda.extend([lam[nl + 2], lam[nl + 3], lam[nl], lam[nl + 1]].map(|l| l.max(0.0)));
+    // λ > 0 throughout (fraction to the boundary); ξ, ξ2 only up to the primal tolerance.
+    let (x, lambda) = solve_dense(pd, q, &rows, [va[0] * f, va[1] * f, 0.0, 0.0], dual_scale)?;
     Some(LowerLevelSolution {
         v: [x[0], x[1]],
         xi: x[2].max(0.0),
