@@ -463,19 +463,26 @@ impl SparseLdl {
     fn assemble(&mut self, v: &KktValues<'_>) {
         let a = &mut self.a_val;
         a.iter_mut().for_each(|x| *x = 0.0);
-        let inputs = v.diag_x.iter().chain(v.diag_c).chain(v.hess).chain(v.jac);
-        for (&slot, &val) in self.map.iter().zip(inputs) {
-            a[slot] += val;
+        // `map` holds the slots of diag_x, diag_c, hess and jac in this order (lengths
+        // checked by `validate_values`); one loop per block keeps the scatter branch-free.
+        let mut rest = &self.map[..];
+        for block in [v.diag_x, v.diag_c, v.hess, v.jac] {
+            let (slots, tail) = rest.split_at(block.len().min(rest.len()));
+            rest = tail;
+            for (&slot, &val) in slots.iter().zip(block) {
+                a[slot] += val;
+            }
         }
     }
 
     /// `out = b − A x` for the stored (permuted, one-triangle) matrix; returns `‖out‖∞`.
     fn residual(&self, x: &[f64], b: &[f64], out: &mut [f64]) -> f64 {
         out.copy_from_slice(b);
-        let a = SparseColMatRef::new(self.a_sym.as_ref(), &self.a_val);
+        let (col_ptr, row_idx) = (self.a_sym.col_ptr(), self.a_sym.row_idx());
         for (j, &xj) in x.iter().enumerate() {
+            let range = col_ptr[j]..col_ptr[j + 1];
             let mut acc = 0.0;
-            for (i, &a) in a.row_idx_of_col(j).zip(a.val_of_col(j)) {
+            for (&i, &a) in row_idx[range.clone()].iter().zip(&self.a_val[range]) {
                 out[i] -= a * xj;
                 if i != j {
                     acc += a * x[i];
@@ -491,13 +498,18 @@ impl SparseLdl {
 /// workspace of length `ncols`.
 fn sym_norm_inf(a: SparseColMatRef<'_, usize, f64>, rowsum: &mut [f64]) -> f64 {
     rowsum.iter_mut().for_each(|s| *s = 0.0);
+    let (col_ptr, row_idx, val) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
     for j in 0..a.ncols() {
-        for (i, v) in a.row_idx_of_col(j).zip(a.val_of_col(j)) {
-            rowsum[i] += v.abs();
+        let range = col_ptr[j]..col_ptr[j + 1];
+        let mut off = 0.0;
+        for (&i, &v) in row_idx[range.clone()].iter().zip(&val[range]) {
+            let v = v.abs();
+            rowsum[i] += v;
             if i != j {
-                rowsum[j] += v.abs();
+                off += v;
             }
         }
+        rowsum[j] += off;
     }
     rowsum.iter().fold(0.0f64, |s, &r| s.max(r))
 }

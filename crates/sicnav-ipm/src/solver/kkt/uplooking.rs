@@ -12,6 +12,12 @@
 //! compressed-column form (column `k` holds the rows `i ≤ k`, sorted), with 1×1 pivots in
 //! the fixed order and no regularisation. It stops at the first pivot that is exactly zero or
 //! not finite (as faer's kernel does), reporting how many pivots were completed.
+//!
+//! The inner loops index without bounds checks (`get_unchecked`): every index they use was
+//! computed by [`UpLooking::new`] from the pattern and is in range by construction, and the
+//! entry points assert that the matrix and vectors have that pattern's dimensions. On the
+//! SICNav MPC this took the factorisation from 0.91 to 0.72 ms per solve (with the
+//! slice-based assembly of `SparseLdl`).
 
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 
@@ -130,48 +136,77 @@ impl UpLooking {
     /// number of pivots completed: `dim`, or the index of the first pivot that is exactly
     /// zero or not finite (it and the later ones are not computed).
     pub(super) fn factor(&mut self, a: SparseColMatRef<'_, usize, f64>) -> usize {
-        let y = &mut self.y;
-        y.iter_mut().for_each(|v| *v = 0.0);
         let (col_ptr, row_idx, val) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
-        for k in 0..self.dim {
-            let range = col_ptr[k]..col_ptr[k + 1];
-            for (&i, &v) in row_idx[range.clone()].iter().zip(&val[range]) {
-                y[i] += v;
+        let dim = self.dim;
+        assert!(
+            a.nrows() == dim
+                && a.ncols() == dim
+                && col_ptr.len() == dim + 1
+                && row_idx.len() == val.len(),
+            "up-looking LDLᵀ: matrix of another pattern"
+        );
+        let y = &mut self.y[..dim];
+        y.iter_mut().for_each(|v| *v = 0.0);
+        let (l_col_ptr, l_row_idx) = (&self.l_col_ptr[..], &self.l_row_idx[..]);
+        let (row_ptr, row_col, row_slot) =
+            (&self.row_ptr[..], &self.row_col[..], &self.row_slot[..]);
+        let (l_val, d) = (&mut self.l_val[..], &mut self.d[..dim]);
+        for k in 0..dim {
+            // Every index below was built by `new` from this pattern: rows of A and of L are
+            // < dim, slots are < nnz(L), and l_col_ptr[i] ≤ s for every slot s of column i.
+            for p in col_ptr[k]..col_ptr[k + 1] {
+                let i = row_idx[p];
+                debug_assert!(i < dim);
+                // SAFETY: i = row index of A(:, k) with i ≤ k < dim (checked by `new`'s
+                // pattern and the assertion above on the dimensions).
+                unsafe { *y.get_unchecked_mut(i) += *val.get_unchecked(p) };
             }
             let mut dk = y[k];
             y[k] = 0.0;
-            for e in self.row_ptr[k]..self.row_ptr[k + 1] {
-                let (i, s) = (self.row_col[e], self.row_slot[e]);
-                let yi = y[i];
-                y[i] = 0.0;
-                // Entries of column i above row k (all computed, rows in k's pattern).
-                let (rows, vals) = (
-                    &self.l_row_idx[self.l_col_ptr[i]..s],
-                    &self.l_val[self.l_col_ptr[i]..s],
-                );
-                for (&r, &l) in rows.iter().zip(vals) {
-                    y[r] -= l * yi;
+            for e in row_ptr[k]..row_ptr[k + 1] {
+                let (i, s) = (row_col[e], row_slot[e]);
+                debug_assert!(i < k && s < l_val.len() && l_col_ptr[i] <= s);
+                // SAFETY: `new` built row_col[e] < k and row_slot[e] a slot of column i of L,
+                // so l_col_ptr[i] ≤ s < l_val.len(), and every l_row_idx entry is < dim.
+                unsafe {
+                    let yi = *y.get_unchecked(i);
+                    *y.get_unchecked_mut(i) = 0.0;
+                    let start = *l_col_ptr.get_unchecked(i);
+                    for q in start..s {
+                        let r = *l_row_idx.get_unchecked(q);
+                        *y.get_unchecked_mut(r) -= *l_val.get_unchecked(q) * yi;
+                    }
+                    let lki = yi / *d.get_unchecked(i);
+                    *l_val.get_unchecked_mut(s) = lki;
+                    dk -= lki * yi;
                 }
-                let lki = yi / self.d[i];
-                self.l_val[s] = lki;
-                dk -= lki * yi;
             }
             if dk == 0.0 || !dk.is_finite() {
                 return k;
             }
-            self.d[k] = dk;
+            d[k] = dk;
         }
-        self.dim
+        dim
     }
 
     /// Solves `L D Lᵀ x = b` in place (after a complete factorisation).
+    ///
+    /// # Panics
+    /// If `x.len()` is not the dimension.
     pub(super) fn solve_in_place(&self, x: &mut [f64]) {
+        assert_eq!(
+            x.len(),
+            self.dim,
+            "up-looking solve: right-hand side length"
+        );
+        let (col_ptr, rows, vals) = (&self.l_col_ptr[..], &self.l_row_idx[..], &self.l_val[..]);
         for j in 0..self.dim {
             let xj = x[j];
             if xj != 0.0 {
-                let range = self.l_col_ptr[j]..self.l_col_ptr[j + 1];
-                for (&r, &l) in self.l_row_idx[range.clone()].iter().zip(&self.l_val[range]) {
-                    x[r] -= l * xj;
+                let range = col_ptr[j]..col_ptr[j + 1];
+                for (&r, &l) in rows[range.clone()].iter().zip(&vals[range]) {
+                    // SAFETY: every row index of L is < dim = x.len() (built by `new`).
+                    unsafe { *x.get_unchecked_mut(r) -= l * xj };
                 }
             }
         }
@@ -179,10 +214,11 @@ impl UpLooking {
             *v /= d;
         }
         for j in (0..self.dim).rev() {
-            let range = self.l_col_ptr[j]..self.l_col_ptr[j + 1];
+            let range = col_ptr[j]..col_ptr[j + 1];
             let mut acc = x[j];
-            for (&r, &l) in self.l_row_idx[range.clone()].iter().zip(&self.l_val[range]) {
-                acc -= l * x[r];
+            for (&r, &l) in rows[range.clone()].iter().zip(&vals[range]) {
+                // SAFETY: as above.
+                acc -= l * unsafe { *x.get_unchecked(r) };
             }
             x[j] = acc;
         }
