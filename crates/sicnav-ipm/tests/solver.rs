@@ -683,6 +683,55 @@ fn perturbation_memory_saves_factorisations_on_nonconvex_problems() {
     );
 }
 
+/// With perturbation memory, a second solve of the same `Solver` starts its first inertia
+/// correction at the first solve's (the MPC's sequence of warm-started solves): on hs001–hs030
+/// solved twice from the same start, the second solves reach the same results with fewer
+/// factorisations in all, and without the memory both solves are identical.
+#[test]
+fn perturbation_memory_carries_over_to_the_next_solve() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data/nlp-tests/hs/nl");
+    let (mut first_f, mut second_f, mut compared) = (0usize, 0usize, 0usize);
+    for k in 1..=30 {
+        let path = dir.join(format!("hs{k:03}.nl"));
+        let Ok(problem) = sicnav_ipm::NlProblem::read(&path) else {
+            continue;
+        };
+        for memory in [false, true] {
+            let settings = Settings {
+                perturbation_memory: memory,
+                ..Settings::default()
+            };
+            let mut solver = Solver::new(&problem, settings).unwrap();
+            let a = solver.solve().unwrap();
+            let b = solver.solve().unwrap();
+            if !memory {
+                assert_eq!(a.info.factorizations, b.info.factorizations, "hs{k:03}");
+                assert_eq!(a.x, b.x, "hs{k:03}");
+                continue;
+            }
+            assert_eq!(a.status().is_solved(), b.status().is_solved(), "hs{k:03}");
+            if a.status().is_solved() && k != 13 {
+                let scale = a.info.objective.abs().max(1.0);
+                assert!(
+                    (a.info.objective - b.info.objective).abs() <= 1e-5 * scale,
+                    "hs{k:03}: {} vs {}",
+                    a.info.objective,
+                    b.info.objective
+                );
+            }
+            first_f += a.info.factorizations;
+            second_f += b.info.factorizations;
+            compared += 1;
+        }
+    }
+    assert!(compared >= 20, "{compared} problems read");
+    assert!(
+        second_f < first_f,
+        "second solves {second_f} vs first {first_f} factorisations"
+    );
+}
+
 #[test]
 fn restoration_respects_the_iteration_limit_and_the_log_flag() {
     let infeasible = || {

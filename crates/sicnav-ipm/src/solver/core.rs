@@ -56,6 +56,22 @@ pub(crate) struct StartPoint {
     pub(crate) mu: Option<f64>,
     /// Bound push for this start (overrides `bound_push`).
     pub(crate) bound_push: Option<f64>,
+    /// The first iteration's successful perturbation of an earlier run on the same pattern
+    /// (used when `perturbation_memory` is set; see [`Perturbation`]).
+    pub(crate) perturbation: Option<Perturbation>,
+}
+
+/// The regularisation `(δ_w, δ_c > 0)` with which a run's first KKT factorisation had the
+/// right inertia. With `perturbation_memory`, the next run of the same [`Solver`] starts its
+/// first inertia correction there instead of at `δ_w = δ_c = 0`: a warm-started sequence of
+/// similar problems (the MPC) needs about the same first perturbation every time, and the
+/// unperturbed attempts fail on every solve (two wasted factorisations of about 19).
+///
+/// [`Solver`]: crate::solver::Solver
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct Perturbation {
+    pub(crate) delta_w: f64,
+    pub(crate) delta_c: bool,
 }
 
 /// A check the restoration phase uses to stop early: called with `(x, s)` of an accepted
@@ -76,6 +92,8 @@ pub(crate) struct Outcome {
     pub(crate) solve_time: Duration,
     pub(crate) log: Vec<IterationRecord>,
     pub(crate) stopped_by_hook: bool,
+    /// The first iteration's successful perturbation (main phase; `None` before one).
+    pub(crate) first_perturbation: Option<Perturbation>,
 }
 
 /// The `μ`-independent parts of the optimality error at the current iterate (eq. 5):
@@ -120,6 +138,8 @@ pub(crate) struct Algorithm<'p, 'a, 'k> {
     tiny_steps: usize,
     last_perturbed: bool,
     last_delta_c: bool,
+    /// The perturbation the first factorisation tries (from an earlier run), consumed there.
+    first_try: Option<Perturbation>,
     short_steps: usize,
     adaptive_free: bool,
     /// Whether this run is a restoration phase (its iterations are logged as such).
@@ -175,6 +195,7 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
             tiny_steps: 0,
             last_perturbed: false,
             last_delta_c: false,
+            first_try: None,
             short_steps: 0,
             adaptive_free: settings.barrier == BarrierStrategy::Adaptive,
             restoration_phase: false,
@@ -551,6 +572,9 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
     /// Runs the iteration from `start`. `hook` (restoration only) may stop it early.
     pub(crate) fn run(mut self, start: &StartPoint, mut hook: Option<StopHook<'_>>) -> Outcome {
         self.start = Instant::now();
+        if self.settings.perturbation_memory {
+            self.first_try = start.perturbation;
+        }
         if let Err(status) = self.initialize(start) {
             self.out.status = status;
             self.out.it = self.it.clone();
@@ -790,7 +814,12 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
         }
         // With perturbation memory, an iteration after a perturbed one starts at κ_w⁻·δ_w_last
         // (the unperturbed attempt fails on problems whose Hessian stays indefinite).
-        let mut delta_w = if self.settings.perturbation_memory
+        // The first factorisation of a run may start from an earlier run's (see
+        // `Perturbation`).
+        let first_try = self.first_try.take();
+        let mut delta_w = if let Some(p) = first_try {
+            p.delta_w
+        } else if self.settings.perturbation_memory
             && self.last_perturbed
             && self.delta_w_last > 0.0
         {
@@ -800,7 +829,9 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
         };
         // Likewise δ_c when the last factorisation had zero pivots (a sparse order that puts
         // equality rows first).
-        let mut delta_c = if self.settings.perturbation_memory && self.last_delta_c {
+        let mut delta_c = if first_try.is_some_and(|p| p.delta_c)
+            || (self.settings.perturbation_memory && self.last_delta_c)
+        {
             DELTA_C_BASE * self.mu.powf(KAPPA_C)
         } else {
             0.0
@@ -835,6 +866,12 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
                 }
                 self.last_perturbed = delta_w > 0.0;
                 self.last_delta_c = delta_c > 0.0;
+                if self.out.first_perturbation.is_none() && !self.in_restoration() {
+                    self.out.first_perturbation = Some(Perturbation {
+                        delta_w,
+                        delta_c: delta_c > 0.0,
+                    });
+                }
                 return Ok(delta_w);
             }
             if inertia.zero > 0 && delta_c == 0.0 {

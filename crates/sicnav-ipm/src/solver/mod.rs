@@ -54,7 +54,7 @@ pub use settings::{
 };
 pub use status::{Info, IterationRecord, Solution, Status, Timings};
 
-use self::core::{Algorithm, Outcome, StartPoint};
+use self::core::{Algorithm, Outcome, Perturbation, StartPoint};
 use kkt::{DenseLdl, KktBackend, KktError, KktPattern, SparseLdl};
 use mpcc::{MpccNlp, MpccStructure};
 use problem_data::Kind;
@@ -208,6 +208,9 @@ pub struct Solver<P: Nlp> {
     mpcc_structure: Option<MpccStructure>,
     warm: Option<WarmStart>,
     record: bool,
+    /// The last run's first successful inertia correction (with `perturbation_memory`, the
+    /// next run starts there).
+    perturbation: Option<Perturbation>,
 }
 
 impl<P: Nlp> std::fmt::Debug for Solver<P> {
@@ -244,6 +247,7 @@ impl<P: Nlp> Solver<P> {
             mpcc_structure,
             warm: None,
             record: false,
+            perturbation: None,
         })
     }
 
@@ -319,6 +323,7 @@ impl<P: Nlp> Solver<P> {
             self.pattern = pattern;
             self.mpcc_structure = structure;
             self.pattern_mpcc = self.settings.mpcc;
+            self.perturbation = None;
         }
         let warm = self.warm.take();
         let mut start = match &warm {
@@ -330,9 +335,11 @@ impl<P: Nlp> Solver<P> {
                 s: None,
                 mu: w.mu,
                 bound_push: w.bound_push,
+                perturbation: None,
             },
             None => StartPoint::default(),
         };
+        start.perturbation = self.perturbation;
         let mut solution = if self.pairs.is_empty() && self.mixed.is_empty() {
             let nlp: &dyn Nlp = &self.problem;
             let (out, data_stats) = run_once(
@@ -344,6 +351,7 @@ impl<P: Nlp> Solver<P> {
                 self.record,
                 deadline,
             )?;
+            self.perturbation = out.first_perturbation.or(self.perturbation);
             finish(nlp, &self.pattern, out, data_stats, n, m, 0, 0.0)
         } else {
             // Outer loop over the penalty / relaxation parameter.
@@ -387,6 +395,7 @@ impl<P: Nlp> Solver<P> {
                     self.record,
                     deadline,
                 )?;
+                self.perturbation = out.first_perturbation.or(self.perturbation);
                 let full = finish(&w, &self.pattern, out, stats, nw, mw, outer, 0.0);
                 let mut sol = full.clone();
                 sol.x.truncate(n);
@@ -432,6 +441,7 @@ impl<P: Nlp> Solver<P> {
                     s: None,
                     mu: Some((full.info.mu * 10.0).clamp(1e-6, 1e-2)),
                     bound_push: Some(1e-6),
+                    perturbation: self.perturbation,
                 };
                 match self.settings.mpcc {
                     MpccStrategy::Penalty => param *= self.settings.mpcc_factor,

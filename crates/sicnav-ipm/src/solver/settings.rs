@@ -91,7 +91,11 @@ pub struct Settings {
     /// Inertia correction: after an iteration that needed `δ_w > 0`, start the next one at
     /// `δ_w_last/3` instead of trying `δ_w = 0` first, and keep `δ_c > 0` when the last
     /// factorisation needed it (saves a factorisation per iteration on problems whose Hessian
-    /// stays indefinite, such as penalised MPCCs, and with the [`Amd`] sparse order).
+    /// stays indefinite, such as penalised MPCCs, and with the [`Amd`] sparse order). The
+    /// memory also spans solves: a solve of the same [`Solver`](crate::Solver) starts its
+    /// first inertia correction at the `(δ_w, δ_c)` that worked in the previous solve's first
+    /// iteration (a warm-started sequence of similar problems, such as the MPC's, needs about
+    /// the same one every time).
     ///
     /// [`Amd`]: crate::solver::kkt::KktOrdering::Amd
     pub perturbation_memory: bool,
