@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release -p sicnav-mpc --example closed_loop -- [planner] [episodes] [record.json]`
 //! (defaults `sicnav-cvg`, 10; env `FIRST=i` starts at episode i; `VERIFY`, `PENALTY`, `CTOL`,
-//! `SLACK_Z`, `SLACK_LIN`, `GOAL_H`, `HUMAN_VMAX`, `TURN_RATE`, `TRO_COST` (the T-RO cost), `MAX_ITER`, `BUDGET_MS`, `TRACE=i` change the configuration or print episode i). With a third argument the observations are written there
+//! `SLACK_Z`, `SLACK_LIN`, `GOAL_H`, `HUMAN_VMAX`, `TURN_RATE`, `TRO_COST` (the T-RO cost), `HORIZON` (N), `MAX_ITER`, `BUDGET_MS`, `TRACE=i` change the configuration or print episode i). With a third argument the observations are written there
 //! (one JSON line each: robot, goal, humans, walls) for offline solve-time measurements.
 
 use std::io::Write;
@@ -123,6 +123,9 @@ fn main() {
     if std::env::var("TRO_COST").is_ok() {
         config = config.with_tro_cost();
     }
+    if let Ok(p) = std::env::var("HORIZON") {
+        config.horizon = p.parse().expect("HORIZON");
+    }
     if let Ok(p) = std::env::var("MAX_ITER") {
         config.max_iterations = p.parse().expect("MAX_ITER");
     }
@@ -193,10 +196,11 @@ fn main() {
     );
     println!("statuses: {statuses:?}");
     println!(
-        "planner time ms: median {:.2} p99 {:.2} max {:.2}; iterations median {} p99 {} max {}",
+        "planner time ms: median {:.2} p99 {:.2} max {:.2}; iterations mean {:.2} median {} p99 {} max {}",
         percentile(&mut t.clone(), 0.5),
         percentile(&mut t.clone(), 0.99),
         percentile(&mut t, 1.0),
+        it.iter().sum::<f64>() / it.len().max(1) as f64,
         percentile(&mut it.clone(), 0.5),
         percentile(&mut it.clone(), 0.99),
         percentile(&mut it, 1.0)

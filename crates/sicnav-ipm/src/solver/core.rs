@@ -1281,6 +1281,11 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
                 return Ok(None);
             };
             self.soc_count += 1;
+            if self.trace {
+                eprintln!(
+                    "    soc α={a:.3e} θ={th:.3e} φ={phi:.10e} | θ0={theta0:.3e} φ0={phi0:.10e}"
+                );
+            }
             if let Some(h_type) = self.acceptable(theta0, phi0, slope, alpha0, th, phi) {
                 self.accept_with(
                     &d,
