@@ -214,8 +214,10 @@ fn main() {
     let mean =
         |f: &dyn Fn(&StepReport) -> f64| r.iter().map(f).sum::<f64>() / r.len().max(1) as f64;
     println!(
-        "mean outer {:.2}; mean ms: solve {:.2} evals {:.2} hessian {:.2} factorisation {:.2} KKT solves {:.2}",
+        "mean outer {:.2}; mean ms: plan {:.2} outside the solve {:.2} solve {:.2} evals {:.2} hessian {:.2} factorisation {:.2} KKT solves {:.2}",
         mean(&|x| x.outer as f64),
+        mean(&|x| 1e3 * x.time),
+        mean(&|x| 1e3 * (x.time - x.solve_time)),
         mean(&|x| 1e3 * x.solve_time),
         mean(&|x| 1e3 * x.solver_times[0]),
         mean(&|x| 1e3 * x.solver_times[1]),
