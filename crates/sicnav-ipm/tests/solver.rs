@@ -619,18 +619,36 @@ fn invalid_number_after_a_step_returns_the_last_finite_iterate() {
     assert!(s.info.kkt_error.is_finite(), "{:?}", s.info);
 }
 
+/// The Hock–Schittkowski problems hs001–hs030 that read (index, problem).
+fn hs_problems() -> Vec<(usize, sicnav_ipm::NlProblem)> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data/nlp-tests/hs/nl");
+    (1..=30)
+        .filter_map(|k| {
+            sicnav_ipm::NlProblem::read(dir.join(format!("hs{k:03}.nl")))
+                .ok()
+                .map(|p| (k, p))
+        })
+        .collect()
+}
+
+/// The objectives of two solves of hs`k` agree to 1e-5 (relative, at least absolute).
+fn assert_same_objective(k: usize, what: &str, a: &sicnav_ipm::Solution, b: &sicnav_ipm::Solution) {
+    let scale = a.info.objective.abs().max(1.0);
+    assert!(
+        (a.info.objective - b.info.objective).abs() <= 1e-5 * scale,
+        "hs{k:03}{what}: {} vs {}",
+        a.info.objective,
+        b.info.objective
+    );
+}
+
 /// On the Hock–Schittkowski problems hs001–hs030, reusing δ_w must keep every result and save
 /// factorisations overall; the plain AMD sparse order must keep every result too.
 #[test]
 fn perturbation_memory_saves_factorisations_on_nonconvex_problems() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/nlp-tests/hs/nl");
     let (mut plain_f, mut memory_f) = (0usize, 0usize);
-    for k in 1..=30 {
-        let path = dir.join(format!("hs{k:03}.nl"));
-        let Ok(problem) = sicnav_ipm::NlProblem::read(&path) else {
-            continue;
-        };
+    for (k, problem) in hs_problems() {
         let run = |memory: bool| {
             let settings = Settings {
                 perturbation_memory: memory,
@@ -656,22 +674,10 @@ fn perturbation_memory_saves_factorisations_on_nonconvex_problems() {
         );
         // hs013 has no constraint qualification at x*: where a method stops depends on its path.
         if a.status().is_solved() && k != 13 {
-            let scale = a.info.objective.abs().max(1.0);
-            assert!(
-                (a.info.objective - c.info.objective).abs() <= 1e-5 * scale,
-                "hs{k:03} AMD: {} vs {}",
-                a.info.objective,
-                c.info.objective
-            );
+            assert_same_objective(k, " AMD", &a, &c);
         }
         if a.status().is_solved() {
-            let scale = a.info.objective.abs().max(1.0);
-            assert!(
-                (a.info.objective - b.info.objective).abs() <= 1e-5 * scale,
-                "hs{k:03}: {} vs {}",
-                a.info.objective,
-                b.info.objective
-            );
+            assert_same_objective(k, "", &a, &b);
         }
         plain_f += a.info.factorizations;
         memory_f += b.info.factorizations;
@@ -689,14 +695,8 @@ fn perturbation_memory_saves_factorisations_on_nonconvex_problems() {
 /// factorisations in all, and without the memory both solves are identical.
 #[test]
 fn perturbation_memory_carries_over_to_the_next_solve() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/nlp-tests/hs/nl");
     let (mut first_f, mut second_f, mut compared) = (0usize, 0usize, 0usize);
-    for k in 1..=30 {
-        let path = dir.join(format!("hs{k:03}.nl"));
-        let Ok(problem) = sicnav_ipm::NlProblem::read(&path) else {
-            continue;
-        };
+    for (k, problem) in hs_problems() {
         for memory in [false, true] {
             let settings = Settings {
                 perturbation_memory: memory,
@@ -712,13 +712,7 @@ fn perturbation_memory_carries_over_to_the_next_solve() {
             }
             assert_eq!(a.status().is_solved(), b.status().is_solved(), "hs{k:03}");
             if a.status().is_solved() && k != 13 {
-                let scale = a.info.objective.abs().max(1.0);
-                assert!(
-                    (a.info.objective - b.info.objective).abs() <= 1e-5 * scale,
-                    "hs{k:03}: {} vs {}",
-                    a.info.objective,
-                    b.info.objective
-                );
+                assert_same_objective(k, " (second solve)", &a, &b);
             }
             first_f += a.info.factorizations;
             second_f += b.info.factorizations;
