@@ -155,13 +155,11 @@ fn step_scores(
     let l = cholesky(&a, "KDE A = (C/b² + jitter·I)⁻¹")?;
     let li = lower_inverse(&l);
     // y_i = x_iᵀ L⁻¹ / b, so z_ij = y_i − y_j.
-    let y: Vec<Vec<f64>> = points
+    // Row-major n × dim (one allocation, contiguous rows for the pair loop).
+    let li = &li;
+    let y: Vec<f64> = points
         .iter()
-        .map(|x| {
-            (0..dim)
-                .map(|k| (0..dim).map(|r| x[r] * li.get(r, k)).sum::<f64>() / b)
-                .collect()
-        })
+        .flat_map(|x| (0..dim).map(move |k| (0..dim).map(|r| x[r] * li.get(r, k)).sum::<f64>() / b))
         .collect();
     let log_det: f64 = 2.0 * (0..dim).map(|k| l.get(k, k).ln()).sum::<f64>();
     let z_const =
@@ -169,13 +167,24 @@ fn step_scores(
     // q_i = LSE_j(−½‖z_ij‖² − z_const): the largest term is j = i (‖z_ii‖ = 0), so
     // q_i = −z_const + ln Σ_j exp(−½‖z_ij‖²) with every sum ≥ 1, and the kernel is
     // symmetric: each pair is evaluated once and added to both rows.
+    //
+    // A term exp(−½‖z‖²) < 2⁻⁵⁴ (½‖z‖² > 38) is below half an ulp of any sum ≥ 1, so adding
+    // it cannot change the sum in double precision: such pairs (most of them at the reference
+    // bandwidths 0.01–0.1) are skipped without evaluating the exponential, and the result is
+    // bitwise the same.
+    const NEGLIGIBLE: f64 = 38.0;
     let mut sums = vec![1.0f64; n];
     for i in 0..n {
+        let yi = &y[i * dim..(i + 1) * dim];
         for j in i + 1..n {
-            let d2: f64 = y[i].iter().zip(&y[j]).map(|(a, b)| (a - b) * (a - b)).sum();
-            let e = (-0.5 * d2).exp();
-            sums[i] += e;
-            sums[j] += e;
+            let yj = &y[j * dim..(j + 1) * dim];
+            let d2: f64 = yi.iter().zip(yj).map(|(a, b)| (a - b) * (a - b)).sum();
+            let half = 0.5 * d2;
+            if half < NEGLIGIBLE {
+                let e = (-half).exp();
+                sums[i] += e;
+                sums[j] += e;
+            }
         }
     }
     let mut q: Vec<f64> = sums.iter().map(|s| s.ln() - z_const).collect();
@@ -378,4 +387,72 @@ pub fn top_k_individual(
         samples: out,
         indices: per_human.into_iter().flatten().collect(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::log_sum_exp;
+
+    /// `step_scores` (pairs once, negligible kernels skipped) against the formula of the
+    /// module docs evaluated literally: every pair in both orders, every exponential.
+    #[test]
+    fn step_scores_match_the_literal_formula() {
+        let mut s = 7u64;
+        let mut rnd = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for (n, dim, b) in [(30, 2, 0.05), (40, 6, 0.01), (25, 4, 0.5), (12, 6, 3.0)] {
+            let points: Vec<Vec<f64>> = (0..n).map(|_| (0..dim).map(|_| rnd()).collect()).collect();
+            let fast = step_scores(&points, dim, b, 1e-6).unwrap();
+            let mean: Vec<f64> = (0..dim)
+                .map(|r| points.iter().map(|x| x[r]).sum::<f64>() / n as f64)
+                .collect();
+            let mut m = Matrix::zeros(dim, dim);
+            for x in &points {
+                for r in 0..dim {
+                    for c in 0..dim {
+                        m.add(
+                            r,
+                            c,
+                            (x[r] - mean[r]) * (x[c] - mean[c]) / ((n - 1) as f64 * b * b),
+                        );
+                    }
+                }
+            }
+            for r in 0..dim {
+                m.add(r, r, 1e-6);
+            }
+            let li = lower_inverse(&cholesky(&spd_inverse(&m, "m").unwrap(), "a").unwrap());
+            let mut q: Vec<f64> = (0..n)
+                .map(|i| {
+                    let terms: Vec<f64> = (0..n)
+                        .map(|j| {
+                            let z2: f64 = (0..dim)
+                                .map(|k| {
+                                    let zk: f64 = (0..dim)
+                                        .map(|r| (points[i][r] - points[j][r]) * li.get(r, k))
+                                        .sum::<f64>()
+                                        / b;
+                                    zk * zk
+                                })
+                                .sum();
+                            -0.5 * z2
+                        })
+                        .collect();
+                    log_sum_exp(&terms)
+                })
+                .collect();
+            normalise_log_weights(&mut q);
+            for (i, (a, b)) in fast.iter().zip(&q).enumerate() {
+                assert!(
+                    (a - b).abs() <= 1e-9 * (1.0 + b.abs()),
+                    "n {n} d {dim} b {b}: {i}: {a} vs {b}"
+                );
+            }
+        }
+    }
 }
