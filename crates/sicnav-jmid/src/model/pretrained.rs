@@ -6,7 +6,8 @@
 //! leak-free protocol (docs/jmid.md gives the exact commands, the training times and the
 //! test scores). A model trained for split `s` has never seen scene `s`, so it is the one to
 //! evaluate on `s`. For use outside ETH/UCY (a simulator, a robot) any of them is a
-//! pedestrian prior; [`longest_jmid`] was trained three times as long.
+//! pedestrian prior; [`longest_jmid`] was trained three times as long, and [`long_jmid`]
+//! gives the 120-epoch JMID of the splits that have one.
 
 use std::path::Path;
 
@@ -51,6 +52,14 @@ const ENTRIES: &[Entry] = &[
 /// (`weights/long/eth`), the default model of the SICNav-Diffusion planner.
 const LONG_ETH_JMID: Entry = entry!(Eth, Jmid, "long/eth", "jmid");
 
+/// Compact JMID trained for 120 epochs (three times the Table I budget, otherwise the same
+/// command; docs/jmid.md "120-epoch runs"), for the splits where such a run exists.
+const LONG_ENTRIES: &[Entry] = &[
+    LONG_ETH_JMID,
+    entry!(Hotel, Jmid, "long/hotel", "jmid"),
+    entry!(Zara2, Jmid, "long/zara2", "jmid"),
+];
+
 /// The longest-trained JMID ([`LONG_ETH_JMID`]: split `eth`, 120 epochs; trained on the
 /// hotel, univ, zara1 and zara2 recordings). It is the better pedestrian prior for a
 /// planner; [`model`] returns the equal-budget runs.
@@ -59,6 +68,20 @@ const LONG_ETH_JMID: Entry = entry!(Eth, Jmid, "long/eth", "jmid");
 /// Checkpoint errors (none expected for the embedded file).
 pub fn longest_jmid() -> Result<DiffusionModel, JmidError> {
     load(&LONG_ETH_JMID, ModelKind::Jmid)
+}
+
+/// The 120-epoch compact JMID trained for `split` (not on its recordings: evaluate it on
+/// `split`), where one exists (see [`long_available`]).
+///
+/// # Errors
+/// [`JmidError::NoPretrained`] for a split without a 120-epoch run; checkpoint errors.
+pub fn long_jmid(split: SplitName) -> Result<DiffusionModel, JmidError> {
+    load(find(LONG_ENTRIES, split, ModelKind::Jmid)?, ModelKind::Jmid)
+}
+
+/// The splits with an embedded 120-epoch JMID ([`long_jmid`]).
+pub fn long_available() -> Vec<SplitName> {
+    LONG_ENTRIES.iter().map(|e| e.split).collect()
 }
 
 /// The `(split, kind)` pairs with embedded weights.
@@ -120,6 +143,15 @@ mod tests {
                 assert!(available().contains(&(split, kind)));
             }
         }
+        assert_eq!(
+            long_available(),
+            vec![SplitName::Eth, SplitName::Hotel, SplitName::Zara2]
+        );
+        for split in long_available() {
+            assert_eq!(long_jmid(split).unwrap().kind, ModelKind::Jmid);
+        }
+        let e = long_jmid(SplitName::Zara1).err().unwrap();
+        assert!(matches!(e, JmidError::NoPretrained { .. }), "{e}");
         let e = load(&LONG_ETH_JMID, ModelKind::Imid).unwrap_err();
         assert!(e.to_string().contains("not imid"), "{e}");
         // A pair without an entry is a typed error naming it.
