@@ -152,13 +152,14 @@ impl UpLooking {
             (&self.row_ptr[..], &self.row_col[..], &self.row_slot[..]);
         let (l_val, d) = (&mut self.l_val[..], &mut self.d[..dim]);
         for k in 0..dim {
-            // Every index below was built by `new` from this pattern: rows of A and of L are
-            // < dim, slots are < nnz(L), and l_col_ptr[i] ≤ s for every slot s of column i.
+            // Every L index below was built by `new` (rows of L < dim, slots < nnz(L),
+            // l_col_ptr[i] ≤ s for every slot s of column i), whatever matrix is passed: a
+            // matrix of another pattern gives a wrong factor, never an access out of range.
             for p in col_ptr[k]..col_ptr[k + 1] {
                 let i = row_idx[p];
                 debug_assert!(i < dim);
-                // SAFETY: i = row index of A(:, k) with i ≤ k < dim (checked by `new`'s
-                // pattern and the assertion above on the dimensions).
+                // SAFETY: i is a row index of a compressed-column matrix with `dim` rows
+                // (faer's invariant: row indices < nrows; nrows == dim asserted above).
                 unsafe { *y.get_unchecked_mut(i) += *val.get_unchecked(p) };
             }
             let mut dk = y[k];
