@@ -57,6 +57,7 @@ const LONG_ETH_JMID: Entry = entry!(Eth, Jmid, "long/eth", "jmid");
 const LONG_ENTRIES: &[Entry] = &[
     LONG_ETH_JMID,
     entry!(Hotel, Jmid, "long/hotel", "jmid"),
+    entry!(Univ, Jmid, "long/univ", "jmid"),
     entry!(Zara2, Jmid, "long/zara2", "jmid"),
 ];
 
@@ -145,7 +146,12 @@ mod tests {
         }
         assert_eq!(
             long_available(),
-            vec![SplitName::Eth, SplitName::Hotel, SplitName::Zara2]
+            vec![
+                SplitName::Eth,
+                SplitName::Hotel,
+                SplitName::Univ,
+                SplitName::Zara2
+            ]
         );
         for split in long_available() {
             assert_eq!(long_jmid(split).unwrap().kind, ModelKind::Jmid);
