@@ -393,18 +393,15 @@ pub fn top_k_individual(
 mod tests {
     use super::*;
     use crate::log_sum_exp;
+    use rand::rngs::StdRng;
+    use rand::{RngExt, SeedableRng};
 
     /// `step_scores` (pairs once, negligible kernels skipped) against the formula of the
     /// module docs evaluated literally: every pair in both orders, every exponential.
     #[test]
     fn step_scores_match_the_literal_formula() {
-        let mut s = 7u64;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = StdRng::seed_from_u64(7);
+        let mut rnd = || rng.random::<f64>() - 0.5;
         for (n, dim, b) in [(30, 2, 0.05), (40, 6, 0.01), (25, 4, 0.5), (12, 6, 3.0)] {
             let points: Vec<Vec<f64>> = (0..n).map(|_| (0..dim).map(|_| rnd()).collect()).collect();
             let fast = step_scores(&points, dim, b, 1e-6).unwrap();
