@@ -122,11 +122,31 @@ pub(crate) fn line_value(kind: LineKind, th: &[f64], p: &LineParams) -> ([f64; 2
 /// the arity are zero).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct LineJet {
+    /// The normal (the Hessian needs only the derivatives; the tests compare it).
+    #[cfg_attr(not(test), allow(dead_code))]
     pub(crate) n: [f64; 2],
     pub(crate) dn: [[f64; MAX_THETA]; 2],
     pub(crate) db: [f64; MAX_THETA],
     pub(crate) hn: [[[f64; MAX_THETA]; MAX_THETA]; 2],
     pub(crate) hb: [[f64; MAX_THETA]; MAX_THETA],
+}
+
+/// Normal and the first derivatives of the normal and the offset with respect to `θ` (entries
+/// past the arity are zero): the first-order part of a [`LineJet`], for the Jacobian (a ninth
+/// of the jet's size, which is zeroed and copied on every call).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct LineGradient {
+    pub(crate) n: [f64; 2],
+    pub(crate) dn: [[f64; MAX_THETA]; 2],
+    pub(crate) db: [f64; MAX_THETA],
+}
+
+fn empty_gradient(n: [f64; 2]) -> LineGradient {
+    LineGradient {
+        n,
+        dn: [[0.0; MAX_THETA]; 2],
+        db: [0.0; MAX_THETA],
+    }
 }
 
 fn empty_jet(n: [f64; 2]) -> LineJet {
@@ -160,12 +180,12 @@ fn wall_jet(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
 }
 
 /// First derivatives of a wall line (first-order [`Dual`]).
-fn wall_gradient(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
+fn wall_gradient(kind: LineKind, th: &[f64], p: &LineParams) -> LineGradient {
     let vars: [Dual<4>; 4] = std::array::from_fn(|i| Dual::variable(th[i], i));
     let line = line_of(kind, &vars, p);
     let n = line.normal();
     let b = line.offset();
-    let mut jet = empty_jet([n.x.re, n.y.re]);
+    let mut jet = empty_gradient([n.x.re, n.y.re]);
     jet.dn[0][..4].copy_from_slice(&n.x.du);
     jet.dn[1][..4].copy_from_slice(&n.y.du);
     jet.db[..4].copy_from_slice(&b.du);
@@ -368,12 +388,12 @@ fn agent_jet(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
 }
 
 /// First derivatives of an agent line (see [`AgentCoordinates`]).
-fn agent_gradient(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
+fn agent_gradient(kind: LineKind, th: &[f64], p: &LineParams) -> LineGradient {
     let c = AgentCoordinates::new(kind, th, p);
     let q: [Dual<4>; 4] = std::array::from_fn(|i| Dual::variable(c.q[i], i));
     let (line, invalid) = c.line(q, p);
     let n = line.normal();
-    let mut jet = empty_jet([n.x.re, n.y.re]);
+    let mut jet = empty_gradient([n.x.re, n.y.re]);
     let mut g = [0.0; 6];
     for (comp, nc) in [n.x, n.y].iter().enumerate() {
         g[..4].copy_from_slice(&nc.du);
@@ -389,8 +409,8 @@ fn agent_gradient(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
     jet
 }
 
-/// The line's value and first derivatives only (first-order [`Dual`]; Hessians zero).
-pub(crate) fn line_gradient(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
+/// The line's value and first derivatives only (first-order [`Dual`]).
+pub(crate) fn line_gradient(kind: LineKind, th: &[f64], p: &LineParams) -> LineGradient {
     match kind {
         LineKind::Human | LineKind::Robot => agent_gradient(kind, th, p),
         LineKind::Wall(..) => wall_gradient(kind, th, p),

@@ -317,6 +317,8 @@ pub struct MpcProblem {
     /// Per block: Hessian slots `(local i, local j, slot)`.
     block_hess: Vec<Vec<(usize, usize, usize)>>,
     scratch: RefCell<GroupScratch>,
+    /// The local inputs of the group or block being evaluated (no allocation per call).
+    local_buf: RefCell<Vec<f64>>,
 }
 
 impl MpcProblem {
@@ -359,6 +361,7 @@ impl MpcProblem {
             block_jac: Vec::new(),
             block_hess: Vec::new(),
             scratch: RefCell::new(GroupScratch::default()),
+            local_buf: RefCell::new(Vec::new()),
         };
         p.build_rows();
         p.build_objective();
@@ -663,14 +666,19 @@ impl MpcProblem {
     }
 
     pub(crate) fn group_local(&self, inputs: &[Slot], z: &[f64]) -> Vec<f64> {
-        inputs
-            .iter()
-            .map(|s| match *s {
-                Slot::Var(j) => z[j],
-                Slot::Initial(c) => self.data.initial[c],
-                Slot::Value(v) => v,
-            })
-            .collect()
+        let mut out = Vec::with_capacity(inputs.len());
+        self.fill_group_local(inputs, z, &mut out);
+        out
+    }
+
+    /// [`MpcProblem::group_local`] into `out` (cleared first).
+    fn fill_group_local(&self, inputs: &[Slot], z: &[f64], out: &mut Vec<f64>) {
+        out.clear();
+        out.extend(inputs.iter().map(|s| match *s {
+            Slot::Var(j) => z[j],
+            Slot::Initial(c) => self.data.initial[c],
+            Slot::Value(v) => v,
+        }));
     }
 
     fn build_objective(&mut self) {
@@ -961,6 +969,7 @@ impl NlpCallbacks for MpcProblem {
         }
     }
     fn constraints(&self, z: &[f64], c: &mut [f64]) {
+        let mut zl = self.local_buf.borrow_mut();
         for (r, spec) in self.rows.iter().enumerate() {
             let loc = self.local(spec, z);
             let e = spec.row.eval(&loc[..spec.inputs.len()]);
@@ -969,12 +978,12 @@ impl NlpCallbacks for MpcProblem {
         let nr = self.layout.kkt_rows();
         let first = self.rows.len();
         for (g, (group, inputs)) in self.groups.iter().enumerate() {
-            let zl = self.group_local(inputs, z);
+            self.fill_group_local(inputs, z, &mut zl);
             let at = first + g * nr;
             group.values(&zl, &self.kkt, &mut c[at..at + nr]);
         }
         for (block, inputs, first) in &self.blocks {
-            let zl = self.group_local(inputs, z);
+            self.fill_group_local(inputs, z, &mut zl);
             block.values(&zl, &mut c[*first..*first + block.rows()]);
         }
     }
@@ -982,6 +991,7 @@ impl NlpCallbacks for MpcProblem {
         (self.jac_rows.clone(), self.jac_cols.clone())
     }
     fn jacobian_values(&self, z: &[f64], vals: &mut [f64]) {
+        let mut zl = self.local_buf.borrow_mut();
         for (spec, (slots, slack)) in self.rows.iter().zip(&self.jac_slots) {
             let loc = self.local(spec, z);
             let e = spec.row.eval(&loc[..spec.inputs.len()]);
@@ -996,7 +1006,7 @@ impl NlpCallbacks for MpcProblem {
         }
         let mut scratch = self.scratch.borrow_mut();
         for ((group, inputs), slots) in self.groups.iter().zip(&self.group_jac) {
-            let zl = self.group_local(inputs, z);
+            self.fill_group_local(inputs, z, &mut zl);
             group.jacobian(&zl, &self.kkt, &mut scratch);
             let len = group.shape.len();
             for &(r, c, slot) in slots {
@@ -1004,7 +1014,7 @@ impl NlpCallbacks for MpcProblem {
             }
         }
         for ((block, inputs, _), slots) in self.blocks.iter().zip(&self.block_jac) {
-            let zl = self.group_local(inputs, z);
+            self.fill_group_local(inputs, z, &mut zl);
             block.jacobian(&zl, &mut scratch.jac);
             let len = block.len();
             for &(r, c, slot) in slots {
@@ -1016,6 +1026,7 @@ impl NlpCallbacks for MpcProblem {
         (self.hess_rows.clone(), self.hess_cols.clone())
     }
     fn hessian_values(&self, z: &[f64], sigma: f64, lambda: &[f64], vals: &mut [f64]) {
+        let mut zl = self.local_buf.borrow_mut();
         vals.iter_mut().for_each(|v| *v = 0.0);
         for (k, &(_, w, _)) in self.quad.iter().enumerate() {
             vals[self.quad_slots[k]] += sigma * w;
@@ -1038,7 +1049,7 @@ impl NlpCallbacks for MpcProblem {
             if mu.iter().all(|&m| m == 0.0) {
                 continue;
             }
-            let zl = self.group_local(inputs, z);
+            self.fill_group_local(inputs, z, &mut zl);
             group.hessian(&zl, &self.kkt, mu, &mut scratch);
             let len = group.shape.len();
             for &(i, j, slot) in slots {
@@ -1050,7 +1061,7 @@ impl NlpCallbacks for MpcProblem {
             if mu.iter().all(|&m| m == 0.0) {
                 continue;
             }
-            let zl = self.group_local(inputs, z);
+            self.fill_group_local(inputs, z, &mut zl);
             block.hessian(&zl, mu, &mut scratch.hess);
             let len = block.len();
             for &(i, j, slot) in slots {

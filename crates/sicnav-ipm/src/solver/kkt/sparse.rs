@@ -58,6 +58,10 @@ const PIVOT_TOL: f64 = 1e-13;
 /// Default number of iterative-refinement steps in [`SparseLdl::solve`](KktBackend::solve).
 const DEFAULT_REFINE_STEPS: usize = 2;
 
+/// Default residual ratio `‖b − K x‖∞ / (‖K‖∞ ‖x‖∞ + ‖b‖∞)` below which a solve is not
+/// refined: IPOPT's `residual_ratio_max` (1e-10).
+const DEFAULT_RESIDUAL_RATIO: f64 = 1e-10;
+
 /// Sparse `LDLᵀ` (faer; AMD ordering with constraint rows after their variables; 1×1
 /// pivots) with inertia from the signs of `D` and iterative refinement against the stored
 /// matrix.
@@ -99,6 +103,8 @@ pub struct SparseLdl {
     a_norm_inf: f64,
     factored: bool,
     refine_steps: usize,
+    /// Residual ratio below which `solve` stops refining.
+    residual_ratio: f64,
 }
 
 /// Preallocated buffers of [`SparseLdl::solve`](KktBackend::solve).
@@ -422,14 +428,22 @@ impl SparseLdl {
             a_norm_inf: 0.0,
             factored: false,
             refine_steps: DEFAULT_REFINE_STEPS,
+            residual_ratio: DEFAULT_RESIDUAL_RATIO,
         })
     }
 
     /// Sets the number of iterative-refinement steps of `solve` (default 2; 0 disables).
-    /// A step is taken only while the residual is above round-off level and it is kept only
-    /// if it reduces the residual.
+    /// A step is taken only while the residual ratio is above [`SparseLdl::set_residual_ratio`]'s
+    /// bound and it is kept only if it reduces the residual.
     pub fn set_refinement_steps(&mut self, steps: usize) {
         self.refine_steps = steps;
+    }
+
+    /// Sets the residual ratio `‖b − K x‖∞ / (‖K‖∞ ‖x‖∞ + ‖b‖∞)` at or below which `solve`
+    /// takes no (further) refinement step (default 1e-10, IPOPT's `residual_ratio_max`;
+    /// 0 refines down to round-off, `4ε`). NaN is treated as 0.
+    pub fn set_residual_ratio(&mut self, ratio: f64) {
+        self.residual_ratio = if ratio.is_nan() { 0.0 } else { ratio.max(0.0) };
     }
 
     /// `x ← (L D Lᵀ)⁻¹ x` with the current factor (ours, or faer's `ldlt`).
@@ -606,7 +620,8 @@ impl KktBackend for SparseLdl {
             let mut r_norm = self.residual(&w.x, &w.b, &mut w.r);
             for _ in 0..self.refine_steps {
                 let x_norm = w.x.iter().fold(0.0f64, |s, v| s.max(v.abs()));
-                let floor = 4.0 * f64::EPSILON * (self.a_norm_inf * x_norm + b_norm);
+                let floor = self.residual_ratio.max(4.0 * f64::EPSILON)
+                    * (self.a_norm_inf * x_norm + b_norm);
                 if !r_norm.is_finite() || r_norm <= floor {
                     break;
                 }
@@ -715,6 +730,78 @@ mod tests {
                 .map(|(a, c)| (a - c).abs())
                 .fold(0.0, f64::max);
             assert!(r <= 1e-12, "residual {r}");
+        }
+    }
+
+    /// Residual ratio `‖b − K x‖∞ / (‖K‖∞ ‖x‖∞ + ‖b‖∞)` of `x` for the system `v`.
+    fn residual_ratio(p: &KktPattern, v: &KktValues<'_>, x: &[f64], b: &[f64]) -> f64 {
+        let mut kx = vec![0.0; b.len()];
+        kkt_multiply(p, v, x, &mut kx);
+        let r = kx
+            .iter()
+            .zip(b)
+            .map(|(a, c)| (a - c).abs())
+            .fold(0.0, f64::max);
+        let norm = |w: &[f64]| w.iter().fold(0.0f64, |s, a| s.max(a.abs()));
+        let mut unit = vec![0.0; b.len()];
+        let mut k_norm = 0.0f64;
+        for i in 0..b.len() {
+            unit.iter_mut().for_each(|u| *u = 0.0);
+            unit[i] = 1.0;
+            kkt_multiply(p, v, &unit, &mut kx);
+            k_norm = k_norm.max(kx.iter().map(|a| a.abs()).sum());
+        }
+        r / (k_norm * norm(x) + norm(b))
+    }
+
+    #[test]
+    fn refinement_stops_at_the_residual_ratio() {
+        // The test system with its Hessian diagonal divided by `scale`: the fixed-order
+        // LDLᵀ loses accuracy (indefinite, no pivoting) as the scale grows.
+        let (p, h, dx, j, _) = system(40, 15);
+        let b: Vec<f64> = (0..55).map(|i| (i as f64 * 0.7).sin()).collect();
+        for scale in [1e6, 1e10] {
+            let h: Vec<f64> = h
+                .iter()
+                .enumerate()
+                .map(|(k, v)| {
+                    if p.hess_rows[k] == p.hess_cols[k] {
+                        v / scale
+                    } else {
+                        *v
+                    }
+                })
+                .collect();
+            let dx: Vec<f64> = dx.iter().map(|v| v / scale).collect();
+            let dc = vec![-1e-10; 15];
+            let v = KktValues {
+                hess: &h,
+                diag_x: &dx,
+                jac: &j,
+                diag_c: &dc,
+            };
+            let mut ratios = Vec::new();
+            for (steps, ratio) in [(0, 1e-10), (2, 1e-10), (2, 0.0), (2, f64::NAN)] {
+                let mut s = SparseLdl::new(&p).unwrap();
+                s.set_refinement_steps(steps);
+                s.set_residual_ratio(ratio);
+                assert_eq!(s.factor(&v).unwrap().zero, 0);
+                let mut x = b.clone();
+                s.solve(&mut x).unwrap();
+                ratios.push(residual_ratio(&p, &v, &x, &b));
+            }
+            let [bare, default, full, nan] = ratios[..] else {
+                unreachable!()
+            };
+            if bare <= 1e-10 {
+                // Accurate enough: the default takes no refinement step.
+                assert_eq!(default, bare, "scale {scale}: {ratios:?}");
+            } else {
+                assert!(default <= 1e-10, "scale {scale}: {ratios:?}");
+            }
+            // Ratio 0 (and NaN, read as 0) refine down to round-off.
+            assert!(full < 1e-15 && full < bare, "scale {scale}: {ratios:?}");
+            assert_eq!(nan, full, "scale {scale}");
         }
     }
 
