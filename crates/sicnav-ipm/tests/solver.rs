@@ -775,3 +775,45 @@ fn restoration_iterations_appear_in_the_log_and_the_statistics() {
     );
     assert!(s.log.windows(2).all(|w| w[1].iter == w[0].iter + 1));
 }
+
+/// The least-squares estimate of the constraint multipliers must not depend on the sparse
+/// elimination order: AMD eliminates an equality row before its variable here (the row has
+/// the least degree), where the estimate's system `[I Jᵀ; J 0]` meets an exact zero pivot.
+/// Started at the solution, the estimate makes the start optimal (no iteration); without it
+/// (`y = 0`) the solver has to iterate.
+#[test]
+fn least_squares_multipliers_survive_an_equality_row_eliminated_first() {
+    // min (x0 − 1)² + (x1 − 2)² + x0 x1  s.t.  x0 = 0.5, x1 = 0.25.
+    let mut p = Toy::new(&[1.0, 2.0])
+        .row(&[(0, 1.0)], 0.5, 0.5)
+        .row(&[(1, 1.0)], 0.25, 0.25);
+    p.cross = 1.0;
+    p.x0 = vec![0.5, 0.25];
+    for ordering in [
+        sicnav_ipm::solver::kkt::KktOrdering::Amd,
+        sicnav_ipm::solver::kkt::KktOrdering::ConstraintsAfterNeighbours,
+    ] {
+        let settings = Settings {
+            linear_solver: LinearSolver::Sparse,
+            sparse_ordering: ordering,
+            ..Settings::default()
+        };
+        let s = solve(p.clone(), settings.clone());
+        assert!(s.status().is_solved(), "{ordering:?}: {:?}", s.status());
+        assert_eq!(s.info.iterations, 0, "{ordering:?}");
+        // ∇f + Jᵀy = 0: y = −(2(x0 − 1) + x1, 2(x1 − 2) + x0) = (0.75, 3.0).
+        assert!(
+            (s.y[0] - 0.75).abs() < 1e-6 && (s.y[1] - 3.0).abs() < 1e-6,
+            "{:?}",
+            s.y
+        );
+        let without = Settings {
+            least_squares_init_duals: false,
+            ..settings
+        };
+        assert!(
+            solve(p.clone(), without).info.iterations > 0,
+            "{ordering:?}"
+        );
+    }
+}

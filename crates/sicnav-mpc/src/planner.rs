@@ -514,6 +514,13 @@ impl MpcPlanner {
             // sixth of the constraints-after-variables order's on this KKT).
             perturbation_memory: true,
             sparse_ordering: sicnav_ipm::solver::kkt::KktOrdering::Amd,
+            // Constraint multipliers start at zero rather than at the least-squares estimate:
+            // with the estimate (which AMD's zero equality pivots made fail silently until
+            // 2026-12-15, so every solve had started from zero) SICNav-CVG needs 20.0
+            // iterations per solve instead of 18.95 (30 closed-loop episodes, 30 instead of
+            // 21 at the iteration limit): the penalised complementarity pairs keep the bound
+            // multipliers far from the estimate's stationarity anyway.
+            least_squares_init_duals: false,
             ..Settings::default()
         }
     }

@@ -365,30 +365,43 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
 
     /// Least-squares multipliers (IPOPT's `constr_mult_init`): solve
     /// `[I Jᵀ; J D] [w; y] = [−(∇f − z_L + z_U); b]`, discard if `‖y‖∞ > constr_mult_init_max`.
+    /// `D` is −1 on inequality rows and 0 on equality rows; when that system has zero pivots
+    /// in the elimination order (an order such as AMD that eliminates an equality row before
+    /// its variables meets an exact zero), it is factored again with `D = −δ_c` on the
+    /// equality rows (`δ_c` = 1e-8, IPOPT's base of its own `δ_c`), which makes it
+    /// quasi-definite, and the solution is refined twice against the unregularised system.
     fn least_squares_multipliers(&mut self) {
         let (n, m) = (self.p.n, self.p.m);
         let zero_h = vec![0.0; self.hess.len()];
         let dx: Vec<f64> = (0..n).map(|_| 1.0).collect();
-        let dc: Vec<f64> = (0..m)
-            .map(|i| {
-                if matches!(self.p.ckind[i], Kind::Fixed) {
-                    0.0
-                } else {
-                    -1.0
-                }
-            })
-            .collect();
-        let vals = KktValues {
-            hess: &zero_h,
-            diag_x: &dx,
-            jac: &self.ev.jac,
-            diag_c: &dc,
-        };
-        let t = Instant::now();
-        let inertia = self.kkt.factor(&vals);
-        self.out.factorizations += 1;
-        self.out.factor_time += t.elapsed();
-        let ok = matches!(inertia, Ok(i) if i.zero == 0);
+        let mut ok = false;
+        let mut regularized = false;
+        for delta_c in [0.0, DELTA_C_BASE] {
+            regularized = delta_c > 0.0;
+            let dc: Vec<f64> = (0..m)
+                .map(|i| {
+                    if matches!(self.p.ckind[i], Kind::Fixed) {
+                        -delta_c
+                    } else {
+                        -1.0
+                    }
+                })
+                .collect();
+            let vals = KktValues {
+                hess: &zero_h,
+                diag_x: &dx,
+                jac: &self.ev.jac,
+                diag_c: &dc,
+            };
+            let t = Instant::now();
+            let inertia = self.kkt.factor(&vals);
+            self.out.factorizations += 1;
+            self.out.factor_time += t.elapsed();
+            ok = matches!(inertia, Ok(i) if i.zero == 0);
+            if ok || !matches!(inertia, Ok(i) if i.zero > 0) {
+                break;
+            }
+        }
         let mut rhs = vec![0.0; n + m];
         for j in 0..n {
             rhs[j] = -(self.ev.grad[j] - self.it.zl[j] + self.it.zu[j]);
@@ -400,7 +413,39 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
                 -(-self.it.vl[i] + self.it.vu[i])
             };
         }
-        if ok && self.kkt.solve(&mut rhs).is_ok() {
+        let b = rhs.clone();
+        let mut solved = ok && self.kkt.solve(&mut rhs).is_ok();
+        if solved && regularized {
+            // Two refinement steps against the unregularised system (the δ_c error shrinks
+            // by a factor of about δ_c per step): r = b − [I Jᵀ; J D₀] x.
+            for _ in 0..2 {
+                let (w, y) = rhs.split_at(n);
+                let mut r = b.clone();
+                let (rx, rc) = r.split_at_mut(n);
+                for j in 0..n {
+                    rx[j] -= w[j];
+                }
+                let mut jty = vec![0.0; n];
+                self.p.jac_t_mul_add(&self.ev.jac, y, &mut jty);
+                rx.iter_mut().zip(&jty).for_each(|(a, v)| *a -= v);
+                let mut jw = vec![0.0; m];
+                self.p.jac_mul_add(&self.ev.jac, w, &mut jw);
+                for i in 0..m {
+                    let d0 = if matches!(self.p.ckind[i], Kind::Fixed) {
+                        0.0
+                    } else {
+                        -1.0
+                    };
+                    rc[i] -= jw[i] + d0 * y[i];
+                }
+                if self.kkt.solve(&mut r).is_err() {
+                    solved = false;
+                    break;
+                }
+                rhs.iter_mut().zip(&r).for_each(|(a, d)| *a += d);
+            }
+        }
+        if solved {
             let y = &rhs[n..];
             let ymax = y.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             if ymax.is_finite() && ymax <= self.settings.constr_mult_init_max {

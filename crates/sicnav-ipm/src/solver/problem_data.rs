@@ -291,6 +291,13 @@ impl<'a> ProblemData<'a> {
         vals.iter().all(|v| v.is_finite())
     }
 
+    /// `out += J x` for Jacobian values `jac`.
+    pub(crate) fn jac_mul_add(&self, jac: &[f64], x: &[f64], out: &mut [f64]) {
+        for (k, (&r, &c)) in self.jac_rows.iter().zip(self.jac_cols).enumerate() {
+            out[r] += jac[k] * x[c];
+        }
+    }
+
     /// `out += Jᵀ y`.
     pub(crate) fn jac_t_mul_add(&self, jac: &[f64], y: &[f64], out: &mut [f64]) {
         for (k, (&r, &c)) in self.jac_rows.iter().zip(self.jac_cols).enumerate() {
