@@ -413,9 +413,9 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
                 -(-self.it.vl[i] + self.it.vu[i])
             };
         }
-        let b = rhs.clone();
+        let b = regularized.then(|| rhs.clone());
         let mut solved = ok && self.kkt.solve(&mut rhs).is_ok();
-        if solved && regularized {
+        if let (true, Some(b)) = (solved, &b) {
             // Two refinement steps against the unregularised system (the δ_c error shrinks
             // by a factor of about δ_c per step): r = b − [I Jᵀ; J D₀] x.
             for _ in 0..2 {
