@@ -374,18 +374,23 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
         let (n, m) = (self.p.n, self.p.m);
         let zero_h = vec![0.0; self.hess.len()];
         let dx: Vec<f64> = (0..n).map(|_| 1.0).collect();
+        // D₀: −1 on inequality rows, 0 on equality rows.
+        let dc0: Vec<f64> = (0..m)
+            .map(|i| {
+                if matches!(self.p.ckind[i], Kind::Fixed) {
+                    0.0
+                } else {
+                    -1.0
+                }
+            })
+            .collect();
         let mut ok = false;
         let mut regularized = false;
         for delta_c in [0.0, DELTA_C_BASE] {
             regularized = delta_c > 0.0;
-            let dc: Vec<f64> = (0..m)
-                .map(|i| {
-                    if matches!(self.p.ckind[i], Kind::Fixed) {
-                        -delta_c
-                    } else {
-                        -1.0
-                    }
-                })
+            let dc: Vec<f64> = dc0
+                .iter()
+                .map(|&d| if d == 0.0 { -delta_c } else { d })
                 .collect();
             let vals = KktValues {
                 hess: &zero_h,
@@ -417,27 +422,19 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
         let mut solved = ok && self.kkt.solve(&mut rhs).is_ok();
         if let (true, Some(b)) = (solved, &b) {
             // Two refinement steps against the unregularised system (the δ_c error shrinks
-            // by a factor of about δ_c per step): r = b − [I Jᵀ; J D₀] x.
+            // by a factor of about δ_c per step).
             for _ in 0..2 {
+                // K₀ x = [w + Jᵀy; J w + D₀ y], r = b − K₀ x.
                 let (w, y) = rhs.split_at(n);
-                let mut r = b.clone();
-                let (rx, rc) = r.split_at_mut(n);
-                for j in 0..n {
-                    rx[j] -= w[j];
-                }
-                let mut jty = vec![0.0; n];
-                self.p.jac_t_mul_add(&self.ev.jac, y, &mut jty);
-                rx.iter_mut().zip(&jty).for_each(|(a, v)| *a -= v);
-                let mut jw = vec![0.0; m];
-                self.p.jac_mul_add(&self.ev.jac, w, &mut jw);
-                for i in 0..m {
-                    let d0 = if matches!(self.p.ckind[i], Kind::Fixed) {
-                        0.0
-                    } else {
-                        -1.0
-                    };
-                    rc[i] -= jw[i] + d0 * y[i];
-                }
+                let mut kx: Vec<f64> = w
+                    .iter()
+                    .copied()
+                    .chain(dc0.iter().zip(y).map(|(d, v)| d * v))
+                    .collect();
+                let (kx_x, kx_c) = kx.split_at_mut(n);
+                self.p.jac_t_mul_add(&self.ev.jac, y, kx_x);
+                self.p.jac_mul_add(&self.ev.jac, w, kx_c);
+                let mut r: Vec<f64> = b.iter().zip(&kx).map(|(b, k)| b - k).collect();
                 if self.kkt.solve(&mut r).is_err() {
                     solved = false;
                     break;
