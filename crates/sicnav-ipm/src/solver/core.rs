@@ -673,6 +673,12 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
             }
             // Barrier parameter.
             self.update_barrier(&res, e0);
+            if self.trace {
+                eprintln!(
+                    "  iter {:>3} mu={:.2e} e0={e0:.2e} pr={:.2e} du={:.2e} co={compl0:.2e}",
+                    self.out.iterations, self.mu, res.primal, res.dual
+                );
+            }
             // Step.
             match self.iteration(&mut hook) {
                 Ok(()) => {}
