@@ -2,7 +2,9 @@
 //! steps, compact and full presets, random-init weights (timing does not depend on the
 //! values). Run on one core: `RAYON_NUM_THREADS=1 cargo bench -p sicnav-jmid --bench
 //! jmid_sample`. Each iteration is one `TrajectoryPredictor::predict` call: encoder once
-//! per human, then the reverse chains, then integration to positions.
+//! per human, then the reverse chains (on the candle-free `PackedDenoiser`), then
+//! integration to positions. The parts group times one denoiser call through candle (fused
+//! and differentiable kernels) and through the packed network.
 //!
 //! The allocator is tuned as a sampling binary would do it
 //! ([`sicnav_jmid::malloc::retain_freed_memory`]); `JMID_DEFAULT_MALLOC=1` keeps glibc's
@@ -98,6 +100,33 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    // The candle-free network that sampling runs on, same call.
+    let packed = model.packed_denoiser().unwrap_or_else(|e| panic!("{e}"));
+    let xv: Vec<f32> = x
+        .flatten_all()
+        .and_then(|t| t.to_vec1())
+        .unwrap_or_else(|e| panic!("{e}"));
+    let cv: Vec<f32> = ctx
+        .flatten_all()
+        .and_then(|t| t.to_vec1())
+        .unwrap_or_else(|e| panic!("{e}"));
+    let c = cv.len() / 3;
+    let e: Vec<f32> = cv
+        .chunks(c)
+        .flat_map(|ci| {
+            [0.02f32, 0.02f32.sin(), 0.02f32.cos()]
+                .into_iter()
+                .chain(ci.iter().copied())
+        })
+        .collect();
+    let mut scratch = sicnav_jmid::model::packed::Scratch::default();
+    group.bench_function("denoiser_call_packed", |b| {
+        b.iter(|| {
+            packed
+                .forward(&xv, &e, 100, 3, &mut scratch)
+                .unwrap_or_else(|e| panic!("{e}"))
+        })
+    });
     group.finish();
 }
 

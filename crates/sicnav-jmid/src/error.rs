@@ -122,6 +122,16 @@ pub enum JmidError {
         /// Returned size.
         got: usize,
     },
+    /// An input array of the wrong size.
+    #[error("input {what}: expected {expected} values, got {got}")]
+    InputShape {
+        /// Which input.
+        what: &'static str,
+        /// Expected number of values.
+        expected: usize,
+        /// Given number.
+        got: usize,
+    },
     /// A model configuration could not be parsed or is invalid.
     #[error("model config {source_name}: {message}")]
     Config {

@@ -26,6 +26,15 @@ use crate::FUTURE_STEPS;
 /// Size of the time embedding `[β, sin β, cos β]`.
 pub const TIME_EMBED: usize = 3;
 
+/// The layers of a [`Denoiser`], borrowed.
+pub(crate) struct DenoiserParts<'a> {
+    pub(crate) input: &'a ConcatSquashLinear,
+    pub(crate) layers: &'a [EncoderLayer],
+    pub(crate) head: &'a [ConcatSquashLinear],
+    pub(crate) pe: &'a Tensor,
+    pub(crate) d: usize,
+}
+
 /// The denoiser network ε_θ(x_t, β_t, c).
 #[derive(Clone, Debug)]
 pub struct Denoiser {
@@ -70,6 +79,17 @@ impl Denoiser {
             pe: positional_encoding(FUTURE_STEPS, d, dev)?,
             d,
         })
+    }
+
+    /// Its layers, borrowed (for [`crate::model::packed`]).
+    pub(crate) fn parts(&self) -> DenoiserParts<'_> {
+        DenoiserParts {
+            input: &self.input,
+            layers: &self.layers,
+            head: &self.head,
+            pe: &self.pe,
+            d: self.d,
+        }
     }
 
     /// The model kind.

@@ -14,12 +14,13 @@ use rand::SeedableRng;
 
 use crate::error::JmidError;
 use crate::model::config::{ModelConfig, ModelKind};
-use crate::model::denoiser::Denoiser;
+use crate::model::denoiser::{Denoiser, TIME_EMBED};
 use crate::model::encoder::Encoder;
 use crate::model::features::FeatureBatch;
 use crate::model::init::{seeded_init, sorted_names};
 use crate::model::layers::Dropout;
-use crate::model::noise::gaussian_tensor;
+use crate::model::noise::{gaussian, gaussian_tensor};
+use crate::model::packed::{PackedDenoiser, Scratch};
 use crate::model::schedule::{Sampler, Schedule};
 use crate::FUTURE_STEPS;
 
@@ -196,8 +197,21 @@ impl DiffusionModel {
         Ok((sq.sum_all()? / denom)?)
     }
 
+    /// The denoiser's current weights packed for candle-free evaluation
+    /// ([`PackedDenoiser`], what sampling runs on).
+    ///
+    /// # Errors
+    /// candle errors.
+    pub fn packed_denoiser(&self) -> Result<PackedDenoiser, JmidError> {
+        Ok(PackedDenoiser::of(&self.denoiser)?)
+    }
+
     /// `samples` joint samples of future velocities `(S, A, 12, 2)` (m/s) for agents with
-    /// contexts `ctx (A, ctx)`, starting from `x_T ~ N(0, I)` drawn from `rng`.
+    /// contexts `ctx (A, ctx)`, starting from `x_T ~ N(0, I)` drawn from `rng`: for each
+    /// update `x ← a·x + b·ε̂(x, β_t, c) [+ σ z]` (spec §1.5), with ε̂ from the
+    /// [`PackedDenoiser`] (the same network as [`Self::predict_noise`], without candle's
+    /// per-operation overhead). The draws from `rng` are x_T, then one z per update with
+    /// σ > 0.
     ///
     /// # Errors
     /// [`JmidError::InvalidParameter`] (no sample, bad sampler), candle errors.
@@ -215,20 +229,35 @@ impl DiffusionModel {
             });
         }
         let updates = sampler.updates(&self.schedule)?;
-        let a = ctx.dim(0)?;
-        let ctx = ctx.unsqueeze(0)?;
-        let mut x = gaussian_tensor(rng, (samples, a, FUTURE_STEPS, 2), &self.device)?;
+        let (a, c) = ctx.dims2()?;
+        let ctx_rows = ctx.flatten_all()?.to_vec1::<f32>()?;
+        let packed = self.packed_denoiser()?;
+        let width = c + TIME_EMBED;
+        let mut e = vec![0f32; a * width];
+        let mut scratch = Scratch::default();
+        let mut x = gaussian(rng, samples * a * FUTURE_STEPS * 2);
         for u in updates {
-            let beta = Tensor::full(self.schedule.beta[u.t] as f32, (1, a, 1), &self.device)?;
-            let eps = self.predict_noise(&x, &beta, &ctx, None, None, true)?;
-            let mut next = ((&x * u.a)? + (eps * u.b)?)?;
-            if u.sigma > 0.0 {
-                let z = gaussian_tensor(rng, x.shape(), &self.device)?;
-                next = (next + (z * u.sigma)?)?;
+            let beta = self.schedule.beta[u.t] as f32;
+            for (row, ci) in e.chunks_exact_mut(width).zip(ctx_rows.chunks_exact(c)) {
+                row[..TIME_EMBED].copy_from_slice(&[beta, beta.sin(), beta.cos()]);
+                row[TIME_EMBED..].copy_from_slice(ci);
             }
-            x = next;
+            let eps = packed.forward(&x, &e, samples, a, &mut scratch)?;
+            let (ca, cb) = (u.a as f32, u.b as f32);
+            x.iter_mut()
+                .zip(&eps)
+                .for_each(|(xi, ei)| *xi = *xi * ca + ei * cb);
+            if u.sigma > 0.0 {
+                let sigma = u.sigma as f32;
+                let z = gaussian(rng, x.len());
+                x.iter_mut().zip(&z).for_each(|(xi, zi)| *xi += zi * sigma);
+            }
         }
-        Ok(x)
+        Ok(Tensor::from_vec(
+            x,
+            (samples, a, FUTURE_STEPS, 2),
+            &self.device,
+        )?)
     }
 
     /// The variable map (for saving).

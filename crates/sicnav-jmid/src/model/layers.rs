@@ -109,6 +109,11 @@ impl LayerNorm {
 }
 
 impl LayerNorm {
+    /// `(γ, β)`.
+    pub(crate) fn parameters(&self) -> (&Tensor, &Tensor) {
+        (&self.gamma, &self.beta)
+    }
+
     /// The same normalisation through candle's fused kernel, which has **no backward
     /// pass**: for sampling only (about 3× fewer passes over the data).
     ///
@@ -167,6 +172,11 @@ impl ConcatSquashLinear {
         })
     }
 
+    /// The layer, gate and shift linears `(W, b)`, `(W_g, b_g)`, `W_s`.
+    pub(crate) fn linears(&self) -> (&Linear, &Linear, &Linear) {
+        (&self.layer, &self.gate, &self.shift)
+    }
+
     /// Gate and shift for conditioning vectors `e` of shape `(B or 1, A, 1, ctx)`, expanded
     /// to `(B or 1, A, steps, out)` and made contiguous: multiplying them into
     /// `(B, A, steps, out)` then broadcasts over the leading dimension only, which candle
@@ -221,6 +231,16 @@ impl SelfAttention {
         })
     }
 
+    /// The `in_proj` (d → 3d) and `out_proj` (d → d) linears.
+    pub(crate) fn projections(&self) -> (&Linear, &Linear) {
+        (&self.in_proj, &self.out_proj)
+    }
+
+    /// The number of heads.
+    pub(crate) fn heads(&self) -> usize {
+        self.heads
+    }
+
     /// `x`: `(B, L, d)`; `key_mask`: additive `(B, 1, 1, L)` mask or `None`; `fused`
     /// uses candle's fused softmax (no backward pass: sampling only).
     ///
@@ -261,6 +281,15 @@ impl SelfAttention {
     }
 }
 
+/// The sublayers of an [`EncoderLayer`], borrowed.
+pub(crate) struct EncoderLayerParts<'a> {
+    pub(crate) attn: &'a SelfAttention,
+    pub(crate) ff1: &'a Linear,
+    pub(crate) ff2: &'a Linear,
+    pub(crate) ln1: &'a LayerNorm,
+    pub(crate) ln2: &'a LayerNorm,
+}
+
 /// PyTorch 1.7's `TransformerEncoderLayer` (post-LN, ReLU):
 /// `x ← LN₁(x + Drop(Attn(x)))`, `x ← LN₂(x + Drop(W₂ Drop(ReLU(W₁ x))))`.
 #[derive(Clone, Debug)]
@@ -285,6 +314,17 @@ impl EncoderLayer {
             ln1: LayerNorm::new(d, vb.pp("ln1"))?,
             ln2: LayerNorm::new(d, vb.pp("ln2"))?,
         })
+    }
+
+    /// Its sublayers.
+    pub(crate) fn parts(&self) -> EncoderLayerParts<'_> {
+        EncoderLayerParts {
+            attn: &self.attn,
+            ff1: &self.ff1,
+            ff2: &self.ff2,
+            ln1: &self.ln1,
+            ln2: &self.ln2,
+        }
     }
 
     /// `x`: `(B, L, d)`; `fused` selects candle's fused layer norm and softmax, which

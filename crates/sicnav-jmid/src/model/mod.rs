@@ -10,12 +10,15 @@ pub mod denoiser;
 pub mod diffusion;
 pub mod encoder;
 pub mod features;
+pub mod gemm;
 pub mod init;
 pub mod layers;
 pub mod noise;
+pub mod packed;
 pub mod predictor;
 pub mod pretrained;
 pub mod schedule;
+pub mod vector_ops;
 
 pub use config::{ModelConfig, ModelKind};
 pub use diffusion::{DiffusionModel, TrainBatch};
