@@ -29,9 +29,10 @@ fn summary_adds_rows_for_the_weights_present() {
         Default::default(),
     )
     .unwrap();
-    let summary = |protocol: &str| {
+    let summary_with = |protocol: &str, extra: &[&str]| {
         let out = Command::new(env!("CARGO_BIN_EXE_sicnav-jmid"))
             .args(["summary", "--protocol", protocol, "--samples", "2"])
+            .args(extra)
             .arg("--weights-dir")
             .arg(&dir)
             .arg("--data")
@@ -45,6 +46,7 @@ fn summary_adds_rows_for_the_weights_present() {
         );
         String::from_utf8_lossy(&out.stdout).into_owned()
     };
+    let summary = |protocol: &str| summary_with(protocol, &[]);
     // Leak-free weights are not scored under the published protocol.
     let text = summary("published");
     assert!(!text.contains("| jmid"), "{text}");
@@ -67,4 +69,26 @@ fn summary_adds_rows_for_the_weights_present() {
     let text = summary("published");
     let rows = text.lines().filter(|l| l.starts_with("| jmid-ddim2 |"));
     assert_eq!(rows.count(), 2, "{text}");
+
+    // --reuse-evals writes the evaluation beside the weights, then reads it back instead
+    // of evaluating: a doctored value shows up, and other settings are not reused.
+    let eval_file = dir.join("eth/eval_jmid_ddim2_eta0.json");
+    assert!(!eval_file.exists());
+    let first = summary_with("leak-free", &["--reuse-evals"]);
+    let text = std::fs::read_to_string(&eval_file).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["part"], "test");
+    v["metrics"]["sade"] = serde_json::json!(9.87);
+    std::fs::write(&eval_file, v.to_string()).unwrap();
+    let reused = summary_with("leak-free", &["--reuse-evals"]);
+    let sade_row = |t: &str| {
+        t.lines()
+            .find(|l| l.starts_with("| jmid-ddim2 | SADE/SFDE |"))
+            .unwrap()
+            .to_string()
+    };
+    assert!(sade_row(&reused).contains("| 9.87/"), "{reused}");
+    assert_eq!(sade_row(&summary("leak-free")), sade_row(&first));
+    let other_seed = summary_with("leak-free", &["--reuse-evals", "--seed", "3"]);
+    assert!(!sade_row(&other_seed).contains("9.87"), "{other_seed}");
 }

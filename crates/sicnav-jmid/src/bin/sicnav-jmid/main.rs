@@ -123,6 +123,13 @@ struct SummaryArgs {
     /// protocol's table (evaluated with `--sampler/--steps/--eta`).
     #[arg(long)]
     weights_dir: Option<PathBuf>,
+    /// Reuse the evaluation files beside the weights,
+    /// `<split>/eval_<imid|jmid>[-published]_<ddpm|ddim<steps>_eta<η>>.json`, when their
+    /// split, protocol, part (test), samples, seed and sampler match; cells without one are
+    /// evaluated and their file written. The files are trusted to belong to the weights
+    /// beside them.
+    #[arg(long)]
+    reuse_evals: bool,
     #[command(flatten)]
     common: Common,
 }

@@ -2,13 +2,13 @@
 
 use std::path::Path;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use sicnav_jmid::{evaluate, part_scenes, JmidError, Part, Protocol, SplitName, SplitReport};
 
 use crate::{models, progress, Common, EvalArgs, ModelArg};
 
 /// A report with the sampling settings that produced it.
-#[derive(Serialize)]
+#[derive(Serialize, Deserialize)]
 pub struct Record {
     /// Split, model, protocol and metrics.
     #[serde(flatten)]

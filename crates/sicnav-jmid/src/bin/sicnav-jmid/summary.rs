@@ -2,9 +2,13 @@
 //! and every trained diffusion model found as `<weights-dir>/<split>/<imid|jmid>.safetensors`
 //! (trained under the leak-free protocol) or `<imid|jmid>-published.safetensors` (trained on
 //! the published protocol's inputs); each protocol's table scores only the models trained
-//! under it. A split without weights shows `–`, and the row then has no average.
+//! under it. A split without weights shows `–`, and the row then has no average. With
+//! `--reuse-evals` the evaluation files committed beside the weights stand in for running
+//! the evaluations again (hours with DDPM on univ).
 
-use sicnav_jmid::{JmidError, Part, Protocol, SplitName};
+use std::path::Path;
+
+use sicnav_jmid::{JmidError, Part, Protocol, Sampler, SplitName};
 
 use crate::run_eval::{score, write_json, Record};
 use crate::{Common, ModelArg, ProtocolArg, SummaryArgs};
@@ -54,7 +58,25 @@ pub fn run(a: &SummaryArgs) -> Result<(), JmidError> {
                         weights: Some(path),
                         ..a.common.clone()
                     };
-                    cells.push(Some(score(split, Part::Test, model, protocol, &c)?));
+                    let cache =
+                        dir.join(split.as_str())
+                            .join(eval_file_name(file, protocol, c.sampler()));
+                    let reused = if a.reuse_evals {
+                        reusable(&cache, split, protocol, &c)
+                    } else {
+                        None
+                    };
+                    let record = match reused {
+                        Some(r) => r,
+                        None => {
+                            let r = score(split, Part::Test, model, protocol, &c)?;
+                            if a.reuse_evals {
+                                write_json(&cache, &r)?;
+                            }
+                            r
+                        }
+                    };
+                    cells.push(Some(record));
                 }
                 if let Some(r) = cells.iter().flatten().next() {
                     let label = r.report.model.clone();
@@ -78,6 +100,33 @@ fn weights_file_name(model: &str, protocol: &Protocol) -> String {
         "leak-free" => format!("{model}.safetensors"),
         other => format!("{model}-{other}.safetensors"),
     }
+}
+
+/// `eval_<model>[-<protocol>]_<tag>.json`, with tag `ddpm` or `ddim<steps>_eta<η>`: the
+/// names of the evaluation files committed beside the weights.
+fn eval_file_name(model: &str, protocol: &Protocol, sampler: Sampler) -> String {
+    let stem = weights_file_name(model, protocol);
+    let stem = stem.trim_end_matches(".safetensors");
+    let tag = match sampler {
+        Sampler::Ddpm => "ddpm".to_string(),
+        Sampler::Ddim { steps, eta } => format!("ddim{steps}_eta{eta}"),
+    };
+    format!("eval_{stem}_{tag}.json")
+}
+
+/// The record in `path` if it is a test-part evaluation of `split` under `protocol` with
+/// the samples, seed and sampler of `c`; `None` if the file is missing, unreadable or
+/// for other settings.
+fn reusable(path: &Path, split: SplitName, protocol: &Protocol, c: &Common) -> Option<Record> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let r: Record = serde_json::from_str(&text).ok()?;
+    let same = r.report.split == split
+        && r.report.protocol == protocol.name()
+        && r.part == Part::Test
+        && r.samples == c.samples
+        && r.seed == c.seed
+        && r.sampler == Some(c.sampler());
+    same.then_some(r)
 }
 
 fn print_table(protocol: &Protocol, samples: usize, rows: &[Row]) {
