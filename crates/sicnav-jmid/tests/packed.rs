@@ -165,3 +165,56 @@ fn packed_sampling_follows_the_candle_chain() {
         }
     }
 }
+
+#[test]
+fn noise_scale_one_is_the_plain_sampler_and_small_scales_gather_the_samples() {
+    let dev = Device::Cpu;
+    let model = DiffusionModel::new(configs()[0].1.clone(), ModelKind::Jmid, 4).unwrap();
+    let ctx = gaussian_tensor(
+        &mut StdRng::seed_from_u64(2),
+        (2, model.config.context_dim()),
+        &dev,
+    )
+    .unwrap();
+    let sampler = Sampler::Ddim { steps: 2, eta: 1.0 };
+    let run = |scale: f64| -> Vec<f32> {
+        model
+            .sample_velocities_scaled(&ctx, 50, sampler, scale, &mut StdRng::seed_from_u64(8))
+            .unwrap()
+            .flatten_all()
+            .unwrap()
+            .to_vec1()
+            .unwrap()
+    };
+    let plain: Vec<f32> = model
+        .sample_velocities(&ctx, 50, sampler, &mut StdRng::seed_from_u64(8))
+        .unwrap()
+        .flatten_all()
+        .unwrap()
+        .to_vec1()
+        .unwrap();
+    assert_eq!(run(1.0), plain);
+    // Spread of each entry over the 50 samples, averaged over the entries.
+    let spread = |v: &[f32]| {
+        let per = v.len() / 50;
+        (0..per)
+            .map(|j| {
+                let xs: Vec<f32> = (0..50).map(|k| v[k * per + j]).collect();
+                let m = xs.iter().sum::<f32>() / 50.0;
+                (xs.iter().map(|x| (x - m).powi(2)).sum::<f32>() / 50.0).sqrt()
+            })
+            .sum::<f32>()
+            / per as f32
+    };
+    let (wide, narrow) = (spread(&plain), spread(&run(0.1)));
+    assert!(narrow < 0.2 * wide, "{narrow} vs {wide}");
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        match model.sample_velocities_scaled(&ctx, 5, sampler, bad, &mut StdRng::seed_from_u64(0)) {
+            Err(JmidError::InvalidParameter {
+                name: "noise_scale",
+                ..
+            }) => {}
+            other => panic!("scale {bad}: {other:?}"),
+        }
+    }
+}

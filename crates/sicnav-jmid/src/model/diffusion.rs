@@ -222,12 +222,33 @@ impl DiffusionModel {
         sampler: Sampler,
         rng: &mut StdRng,
     ) -> Result<Tensor, JmidError> {
+        self.sample_velocities_scaled(ctx, samples, sampler, 1.0, rng)
+    }
+
+    /// [`Self::sample_velocities`] with every Gaussian draw (x_T and the fresh z of each
+    /// update) multiplied by `noise_scale` ("temperature" sampling: below 1 the samples
+    /// gather towards the model's modes, trading diversity for accuracy of each sample;
+    /// 1 is the model's own distribution, with the same draws as `sample_velocities`).
+    ///
+    /// # Errors
+    /// [`JmidError::InvalidParameter`] (no sample, bad sampler, `noise_scale` not finite
+    /// and positive), candle errors.
+    pub fn sample_velocities_scaled(
+        &self,
+        ctx: &Tensor,
+        samples: usize,
+        sampler: Sampler,
+        noise_scale: f64,
+        rng: &mut StdRng,
+    ) -> Result<Tensor, JmidError> {
         if samples == 0 {
             return Err(JmidError::InvalidParameter {
                 name: "samples",
                 value: 0.0,
             });
         }
+        validate_noise_scale(noise_scale)?;
+        let scale = noise_scale as f32;
         let updates = sampler.updates(&self.schedule)?;
         let (a, c) = ctx.dims2()?;
         let ctx_rows = ctx.flatten_all()?.to_vec1::<f32>()?;
@@ -236,6 +257,9 @@ impl DiffusionModel {
         let mut e = vec![0f32; a * width];
         let mut scratch = Scratch::default();
         let mut x = gaussian(rng, samples * a * FUTURE_STEPS * 2);
+        if noise_scale != 1.0 {
+            x.iter_mut().for_each(|xi| *xi *= scale);
+        }
         for u in updates {
             let beta = self.schedule.beta[u.t] as f32;
             for (row, ci) in e.chunks_exact_mut(width).zip(ctx_rows.chunks_exact(c)) {
@@ -248,7 +272,7 @@ impl DiffusionModel {
                 .zip(&eps)
                 .for_each(|(xi, ei)| *xi = *xi * ca + ei * cb);
             if u.sigma > 0.0 {
-                let sigma = u.sigma as f32;
+                let sigma = u.sigma as f32 * scale;
                 let z = gaussian(rng, x.len());
                 x.iter_mut().zip(&z).for_each(|(xi, zi)| *xi += zi * sigma);
             }
@@ -263,5 +287,20 @@ impl DiffusionModel {
     /// The variable map (for saving).
     pub fn varmap(&self) -> &VarMap {
         &self.varmap
+    }
+}
+
+/// `noise_scale` must be finite and positive.
+///
+/// # Errors
+/// [`JmidError::InvalidParameter`].
+pub fn validate_noise_scale(noise_scale: f64) -> Result<(), JmidError> {
+    if noise_scale.is_finite() && noise_scale > 0.0 {
+        Ok(())
+    } else {
+        Err(JmidError::InvalidParameter {
+            name: "noise_scale",
+            value: noise_scale,
+        })
     }
 }

@@ -33,6 +33,7 @@ pub struct DiffusionPredictor {
     pub samples: usize,
     /// DDPM or DDIM.
     pub sampler: Sampler,
+    noise_scale: f64,
     rng: StdRng,
 }
 
@@ -59,8 +60,25 @@ impl DiffusionPredictor {
             model,
             samples,
             sampler,
+            noise_scale: 1.0,
             rng: StdRng::seed_from_u64(seed),
         })
+    }
+
+    /// The same predictor sampling with every Gaussian draw scaled by `noise_scale`
+    /// (see [`DiffusionModel::sample_velocities_scaled`]; 1 = the model's distribution).
+    ///
+    /// # Errors
+    /// [`JmidError::InvalidParameter`] unless `noise_scale` is finite and positive.
+    pub fn with_noise_scale(mut self, noise_scale: f64) -> Result<Self, JmidError> {
+        crate::model::diffusion::validate_noise_scale(noise_scale)?;
+        self.noise_scale = noise_scale;
+        Ok(self)
+    }
+
+    /// The scale of the Gaussian draws (1 unless set by [`Self::with_noise_scale`]).
+    pub fn noise_scale(&self) -> f64 {
+        self.noise_scale
     }
 
     /// Loads the model from a checkpoint (see [`DiffusionModel::load`]).
@@ -84,7 +102,11 @@ impl TrajectoryPredictor for DiffusionPredictor {
             Sampler::Ddim { steps, eta: 0.0 } => format!("ddim{steps}"),
             Sampler::Ddim { steps, eta } => format!("ddim{steps}-eta{eta}"),
         };
-        format!("{}-{s}", self.model.kind)
+        if self.noise_scale == 1.0 {
+            format!("{}-{s}", self.model.kind)
+        } else {
+            format!("{}-{s}-ns{}", self.model.kind, self.noise_scale)
+        }
     }
 
     fn predict(&mut self, scene: &SceneInput) -> Result<Samples, JmidError> {
@@ -116,9 +138,13 @@ impl DiffusionPredictor {
         let refs: Vec<&AgentFeatures> = feats.iter().collect();
         let batch = FeatureBatch::new(&refs, self.model.device())?;
         let ctx = self.model.context(&batch, None)?;
-        let v = self
-            .model
-            .sample_velocities(&ctx, self.samples, self.sampler, &mut self.rng)?;
+        let v = self.model.sample_velocities_scaled(
+            &ctx,
+            self.samples,
+            self.sampler,
+            self.noise_scale,
+            &mut self.rng,
+        )?;
         let v: Vec<f32> = v.flatten_all()?.to_vec1()?;
         if v.iter().any(|x| !x.is_finite()) {
             return Err(JmidError::NonFinite {

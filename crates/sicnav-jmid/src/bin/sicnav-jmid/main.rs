@@ -62,6 +62,10 @@ struct Common {
     /// DDIM η (0 = deterministic).
     #[arg(long, default_value_t = 0.0)]
     eta: f64,
+    /// Scale of the diffusion models' Gaussian draws (1 = the model's distribution; below
+    /// 1 gathers the samples towards its modes).
+    #[arg(long, default_value_t = 1.0)]
+    noise_scale: f64,
     /// Weights (safetensors) of the diffusion model (`--model imid|jmid`).
     #[arg(long)]
     weights: Option<PathBuf>,
@@ -124,8 +128,8 @@ struct SummaryArgs {
     #[arg(long)]
     weights_dir: Option<PathBuf>,
     /// Reuse the evaluation files beside the weights,
-    /// `<split>/eval_<imid|jmid>[-published]_<ddpm|ddim<steps>_eta<η>>.json`, when their
-    /// split, protocol, part (test), samples, seed and sampler match; cells without one are
+    /// `<split>/eval_<imid|jmid>[-published]_<ddpm|ddim<steps>_eta<η>>[_ns<scale>].json`, when
+    /// their split, protocol, part (test), samples, seed, sampler and noise scale match; cells without one are
     /// evaluated and their file written. The files are trusted to belong to the weights
     /// beside them.
     #[arg(long)]

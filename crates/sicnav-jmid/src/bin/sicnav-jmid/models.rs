@@ -21,7 +21,8 @@ pub fn build(model: ModelArg, c: &Common) -> Result<Box<dyn TrajectoryPredictor>
             source_name: "--weights".into(),
             message: format!("--model {kind} needs --weights FILE"),
         })?;
-        let p = DiffusionPredictor::load(path, c.samples, c.sampler(), c.seed)?;
+        let p = DiffusionPredictor::load(path, c.samples, c.sampler(), c.seed)?
+            .with_noise_scale(c.noise_scale)?;
         if p.model.kind != kind {
             return Err(JmidError::Config {
                 source_name: path.display().to_string(),

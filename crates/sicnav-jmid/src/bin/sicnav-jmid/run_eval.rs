@@ -25,6 +25,9 @@ pub struct Record {
     /// Sampler of a diffusion model.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sampler: Option<sicnav_jmid::Sampler>,
+    /// Scale of a diffusion model's Gaussian draws, when not 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise_scale: Option<f64>,
     /// Weights file of a diffusion model.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub weights: Option<std::path::PathBuf>,
@@ -59,6 +62,7 @@ pub fn score(
         seed: c.seed,
         velocity_std: (model == ModelArg::CvNoise).then_some(c.velocity_std),
         sampler: models::kind_of(model).map(|_| c.sampler()),
+        noise_scale: models::kind_of(model).and((c.noise_scale != 1.0).then_some(c.noise_scale)),
         weights: models::kind_of(model).and(c.weights.clone()),
         seconds: start.elapsed().as_secs_f64(),
     })

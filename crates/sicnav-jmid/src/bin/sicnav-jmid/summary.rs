@@ -58,9 +58,12 @@ pub fn run(a: &SummaryArgs) -> Result<(), JmidError> {
                         weights: Some(path),
                         ..a.common.clone()
                     };
-                    let cache =
-                        dir.join(split.as_str())
-                            .join(eval_file_name(file, protocol, c.sampler()));
+                    let cache = dir.join(split.as_str()).join(eval_file_name(
+                        file,
+                        protocol,
+                        c.sampler(),
+                        c.noise_scale,
+                    ));
                     let reused = if a.reuse_evals {
                         reusable(&cache, split, protocol, &c)
                     } else {
@@ -102,16 +105,21 @@ fn weights_file_name(model: &str, protocol: &Protocol) -> String {
     }
 }
 
-/// `eval_<model>[-<protocol>]_<tag>.json`, with tag `ddpm` or `ddim<steps>_eta<η>`: the
+/// `eval_<model>[-<protocol>]_<tag>[_ns<scale>].json`, with tag `ddpm` or `ddim<steps>_eta<η>`
+/// (and the noise scale when it is not 1): the
 /// names of the evaluation files committed beside the weights.
-fn eval_file_name(model: &str, protocol: &Protocol, sampler: Sampler) -> String {
+fn eval_file_name(model: &str, protocol: &Protocol, sampler: Sampler, noise_scale: f64) -> String {
     let stem = weights_file_name(model, protocol);
     let stem = stem.trim_end_matches(".safetensors");
     let tag = match sampler {
         Sampler::Ddpm => "ddpm".to_string(),
         Sampler::Ddim { steps, eta } => format!("ddim{steps}_eta{eta}"),
     };
-    format!("eval_{stem}_{tag}.json")
+    if noise_scale == 1.0 {
+        format!("eval_{stem}_{tag}.json")
+    } else {
+        format!("eval_{stem}_{tag}_ns{noise_scale}.json")
+    }
 }
 
 /// The record in `path` if it is a test-part evaluation of `split` under `protocol` with
@@ -125,7 +133,8 @@ fn reusable(path: &Path, split: SplitName, protocol: &Protocol, c: &Common) -> O
         && r.part == Part::Test
         && r.samples == c.samples
         && r.seed == c.seed
-        && r.sampler == Some(c.sampler());
+        && r.sampler == Some(c.sampler())
+        && r.noise_scale.unwrap_or(1.0) == c.noise_scale;
     same.then_some(r)
 }
 
