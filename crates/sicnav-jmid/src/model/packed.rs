@@ -58,6 +58,7 @@ impl PackedLinear {
     }
 
     /// `y (rows × out) = x (rows × in, row stride x_rs) Wᵀ + b`.
+    #[inline(always)]
     fn apply(&self, rows: usize, x: &[f32], x_rs: usize, y: &mut [f32]) {
         let y = &mut y[..rows * self.output];
         match &self.b {
@@ -123,6 +124,7 @@ impl PackedCsl {
     }
 
     /// `y = (x Wᵀ + b) ⊙ gate[a] + shift[a]` for `x (S·A·12 × in)`.
+    #[inline(always)]
     fn apply(&self, x: &[f32], samples: usize, agents: usize, e: &[f32], y: &mut [f32]) {
         let out = self.layer.output;
         let rows = samples * agents * FUTURE_STEPS;
@@ -162,6 +164,7 @@ impl PackedNorm {
     }
 
     /// `h ← LN(h + r)` row by row (rows of width d = γ's length).
+    #[inline(always)]
     fn add_and_normalise(&self, h: &mut [f32], r: &[f32]) {
         let d = self.gamma.len();
         for (hr, rr) in h.chunks_exact_mut(d).zip(r.chunks_exact(d)) {
@@ -198,6 +201,7 @@ impl PackedLayer {
     }
 
     /// `h ← layer(h)` for `rows` tokens in sequences of `seq` tokens.
+    #[inline(always)]
     fn apply(&self, h: &mut [f32], rows: usize, seq: usize, s: &mut Scratch) {
         let d = self.in_proj.input;
         let dh = d / self.heads;
@@ -333,6 +337,44 @@ impl PackedDenoiser {
             agents * self.conditioning_dim(),
             e.len(),
         )?;
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked on the line above).
+            return Ok(unsafe { self.forward_avx2(x, e, samples, agents, s) });
+        }
+        Ok(self.forward_body(x, e, samples, agents, s))
+    }
+
+    /// [`Self::forward_body`] compiled for AVX2: the inlined row kernels run on 8 lanes.
+    /// The operations and their order are those of the baseline build (no fused
+    /// multiply-adds are formed), so the values are the same (tested).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn forward_avx2(
+        &self,
+        x: &[f32],
+        e: &[f32],
+        samples: usize,
+        agents: usize,
+        s: &mut Scratch,
+    ) -> Vec<f32> {
+        self.forward_body(x, e, samples, agents, s)
+    }
+
+    /// The network on checked shapes (see [`Self::forward`]).
+    #[inline(always)]
+    fn forward_body(
+        &self,
+        x: &[f32],
+        e: &[f32],
+        samples: usize,
+        agents: usize,
+        s: &mut Scratch,
+    ) -> Vec<f32> {
+        let rows = samples * agents * FUTURE_STEPS;
         let d = self.d;
         let mut h = std::mem::take(&mut s.h);
         h.resize(rows * d, 0.0);
@@ -361,6 +403,38 @@ impl PackedDenoiser {
         let eps = h[..rows * 2].to_vec();
         s.h = h;
         s.head = next;
-        Ok(eps)
+        eps
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::rngs::StdRng;
+    use rand::SeedableRng;
+
+    use super::*;
+    use crate::model::noise::gaussian;
+    use crate::model::{DiffusionModel, ModelConfig};
+
+    #[test]
+    fn the_avx2_build_gives_the_baseline_values() {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            for kind in [ModelKind::Imid, ModelKind::Jmid] {
+                let cfg = ModelConfig::preset("compact").unwrap();
+                let model = DiffusionModel::new(cfg, kind, 5).unwrap();
+                let packed = model.packed_denoiser().unwrap();
+                let mut rng = StdRng::seed_from_u64(1);
+                let (samples, agents) = (7, 3);
+                let x = gaussian(&mut rng, samples * agents * FUTURE_STEPS * 2);
+                let e = gaussian(&mut rng, agents * packed.conditioning_dim());
+                let base = packed.forward_body(&x, &e, samples, agents, &mut Scratch::default());
+                // SAFETY: AVX2 detected above.
+                let wide = unsafe {
+                    packed.forward_avx2(&x, &e, samples, agents, &mut Scratch::default())
+                };
+                assert_eq!(base, wide, "{kind}");
+            }
+        }
     }
 }

@@ -1,11 +1,14 @@
 //! Row kernels of the packed sampling network written so that the compiler vectorises
 //! them: reductions over 8 independent lanes (a sequential f32 sum cannot be reordered by
-//! the compiler, so it would stay scalar), and an `exp` made of arithmetic only.
+//! the compiler, so it would stay scalar), and an `exp` made of arithmetic only. They are
+//! `#[inline(always)]` so that [`crate::model::packed`] can compile them a second time for
+//! AVX2 (same operations in the same order, so the same values, 8 lanes per instruction).
 
 /// Lanes of the reductions.
 const LANES: usize = 8;
 
 /// `Σ v` over 8 lanes (then the lanes and the tail in order).
+#[inline(always)]
 pub fn sum(v: &[f32]) -> f32 {
     let mut acc = [0f32; LANES];
     let chunks = v.chunks_exact(LANES);
@@ -19,6 +22,7 @@ pub fn sum(v: &[f32]) -> f32 {
 }
 
 /// `Σ (v − m)²` over 8 lanes.
+#[inline(always)]
 pub fn sum_sq_dev(v: &[f32], m: f32) -> f32 {
     let mut acc = [0f32; LANES];
     let chunks = v.chunks_exact(LANES);
@@ -32,6 +36,7 @@ pub fn sum_sq_dev(v: &[f32], m: f32) -> f32 {
 }
 
 /// `max v` (−∞ for an empty slice; NaN entries are skipped, as by `f32::max`).
+#[inline(always)]
 pub fn max(v: &[f32]) -> f32 {
     let mut acc = [f32::NEG_INFINITY; LANES];
     let chunks = v.chunks_exact(LANES);
@@ -85,6 +90,7 @@ pub fn softmax_in_place(v: &mut [f32]) {
 
 /// Softmax of each row of the row-major `block` (rows of `width`, shifted by their
 /// maxima), with the exponentials taken over the whole block in one loop.
+#[inline(always)]
 pub fn softmax_rows(block: &mut [f32], width: usize) {
     if width == 0 {
         return;
@@ -102,6 +108,7 @@ pub fn softmax_rows(block: &mut [f32], width: usize) {
 
 /// `h ← LN(h + r)` on one row: `(y − μ)/√(σ² + ε) · γ + β` with `y = h + r` and μ, σ² the
 /// mean and biased variance of `y`.
+#[inline(always)]
 pub fn add_layer_norm(h: &mut [f32], r: &[f32], gamma: &[f32], beta: &[f32], eps: f32) {
     h.iter_mut().zip(r).for_each(|(x, y)| *x += y);
     let d = h.len() as f32;
