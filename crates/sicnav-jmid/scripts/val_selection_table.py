@@ -12,7 +12,8 @@ SPLITS = ["eth", "hotel", "univ", "zara1", "zara2"]
 # (folder, label); the Table I folder names its files after the model kind.
 CANDIDATES = [("{s}", "40 ep"), ("long/{s}", "120 ep"), ("long240/{s}", "240 ep"),
               ("seed1_240/{s}", "240 ep seed 1"), ("long360/{s}", "360 ep")]
-SAMPLERS = [("ddpm", "DDPM"), ("ddim2_eta0", "DDIM-2"), ("ddim2_eta1", "DDIM-2 eta 1")]
+SAMPLERS = [("ddpm", "DDPM"), ("ddim2_eta0", "DDIM-2"), ("ddim2_eta1", "DDIM-2 eta 1")] + [
+    (f"ddim2_eta{eta}_ns{ns}", f"DDIM-2 eta {eta} ns {ns}") for eta in (0, 1) for ns in ("0.5", "0.7", "0.85")]
 
 
 def load(path):
@@ -26,7 +27,7 @@ def files(folder, tag, part):
     table_one = "/" not in folder.split(W + "/", 1)[1]
     if table_one:
         return os.path.join(folder, f"{part}_jmid_{tag}.json")
-    short = "ddim2" if tag == "ddim2_eta0" else tag
+    short = tag.replace("ddim2_eta0", "ddim2")
     return os.path.join(folder, f"{part}_{short}.json")
 
 
