@@ -51,13 +51,30 @@ def main():
         if rows:
             best = min(rows)
             picks.append((s, best, cv_test))
-    print("\n| split | selected on val (lowest val SADE) | val SADE/SFDE | test SADE/SFDE | CV test SADE/SFDE |")
-    print("| --- | --- | --- | --- | --- |")
+    print("\n| split | selected on val | val SADE/SFDE (CV) | test ADE/FDE | test SADE/SFDE | CV test SADE/SFDE |")
+    print("| --- | --- | --- | --- | --- | --- |")
+    done = []
     for s, (sade, sfde, name, t), cv in picks:
-        test = f"{t['sade']:.4f}/{t['sfde']:.3f}" if t else "-"
-        cvs = f"{cv['sade']:.4f}/{cv['sfde']:.3f}" if cv else "-"
-        print(f"| {s} | {name} | {sade:.3f}/{sfde:.3f} | {test} | {cvs} |")
+        cv_val = load(f"{W}/{s}/val_cv.json")
+        val = f"{sade:.3f}/{sfde:.3f} ({cv_val['sade']:.3f}/{cv_val['sfde']:.3f})"
+        if t is None or cv is None:
+            print(f"| {s} | {name} | {val} | - | - | - |")
+            continue
+        done.append((t, cv))
+        print(f"| {s} | {name} | {val} | {t['ade']:.2f}/{t['fde']:.2f} | "
+              f"{t['sade']:.4f}/{t['sfde']:.3f} | {cv['sade']:.4f}/{cv['sfde']:.3f} |")
+    if len(done) == len(SPLITS):
+        avg = lambda k, src: sum(p[src][k] for p in done) / len(done)
+        print(f"| avg | | | {avg('ade', 0):.3f}/{avg('fde', 0):.3f} | "
+              f"{avg('sade', 0):.4f}/{avg('sfde', 0):.3f} | {avg('sade', 1):.4f}/{avg('sfde', 1):.3f} |")
+    print(f"\n{sum(1 for _ in iter_val_files())} val evaluations")
 
+
+def iter_val_files():
+    for root, _, names in os.walk(W):
+        for n in names:
+            if n.startswith("val_") and n.endswith(".json") and n != "val_cv.json":
+                yield os.path.join(root, n)
 
 if __name__ == "__main__":
     main()
