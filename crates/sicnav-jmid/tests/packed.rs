@@ -218,3 +218,19 @@ fn noise_scale_one_is_the_plain_sampler_and_small_scales_gather_the_samples() {
         }
     }
 }
+
+#[test]
+fn contexts_of_another_width_are_refused() {
+    let model = DiffusionModel::new(configs()[0].1.clone(), ModelKind::Jmid, 0).unwrap();
+    let c = model.config.context_dim();
+    for width in [0, c - 1, c + 1] {
+        let ctx = Tensor::zeros((2, width), candle_core::DType::F32, &Device::Cpu).unwrap();
+        let sampler = Sampler::Ddim { steps: 2, eta: 0.0 };
+        match model.sample_velocities(&ctx, 3, sampler, &mut StdRng::seed_from_u64(0)) {
+            Err(JmidError::InputShape { expected, got, .. }) => {
+                assert_eq!((expected, got), (c, width));
+            }
+            other => panic!("width {width}: {other:?}"),
+        }
+    }
+}

@@ -232,7 +232,8 @@ impl DiffusionModel {
     ///
     /// # Errors
     /// [`JmidError::InvalidParameter`] (no sample, bad sampler, `noise_scale` not finite
-    /// and positive), candle errors.
+    /// and positive), [`JmidError::InputShape`] (contexts of another width than the
+    /// model's), candle errors.
     pub fn sample_velocities_scaled(
         &self,
         ctx: &Tensor,
@@ -254,6 +255,13 @@ impl DiffusionModel {
         let ctx_rows = ctx.flatten_all()?.to_vec1::<f32>()?;
         let packed = self.packed_denoiser()?;
         let width = c + TIME_EMBED;
+        if width != packed.conditioning_dim() {
+            return Err(JmidError::InputShape {
+                what: "contexts ctx (A, ctx): values per agent",
+                expected: packed.conditioning_dim() - TIME_EMBED,
+                got: c,
+            });
+        }
         let mut e = vec![0f32; a * width];
         let mut scratch = Scratch::default();
         let mut x = gaussian(rng, samples * a * FUTURE_STEPS * 2);

@@ -128,10 +128,10 @@ struct SummaryArgs {
     #[arg(long)]
     weights_dir: Option<PathBuf>,
     /// Reuse the evaluation files beside the weights,
-    /// `<split>/eval_<imid|jmid>[-published]_<ddpm|ddim<steps>_eta<η>>[_ns<scale>].json`, when
-    /// their split, protocol, part (test), samples, seed, sampler and noise scale match; cells without one are
-    /// evaluated and their file written. The files are trusted to belong to the weights
-    /// beside them.
+    /// `<split>/eval_<imid|jmid>[-published]_<ddpm|ddim<steps>_eta<η>>[_ns<scale>].json`,
+    /// when their split, protocol, part (test), samples, seed, sampler and noise scale
+    /// match; cells without one are evaluated and their file written. The files are
+    /// trusted to belong to the weights beside them.
     #[arg(long)]
     reuse_evals: bool,
     #[command(flatten)]

@@ -105,9 +105,9 @@ fn weights_file_name(model: &str, protocol: &Protocol) -> String {
     }
 }
 
-/// `eval_<model>[-<protocol>]_<tag>[_ns<scale>].json`, with tag `ddpm` or `ddim<steps>_eta<η>`
-/// (and the noise scale when it is not 1): the
-/// names of the evaluation files committed beside the weights.
+/// `eval_<model>[-<protocol>]_<tag>[_ns<scale>].json`, with tag `ddpm` or
+/// `ddim<steps>_eta<η>` and the noise scale when it is not 1: the names of the evaluation
+/// files committed beside the weights.
 fn eval_file_name(model: &str, protocol: &Protocol, sampler: Sampler, noise_scale: f64) -> String {
     let stem = weights_file_name(model, protocol);
     let stem = stem.trim_end_matches(".safetensors");
@@ -123,7 +123,7 @@ fn eval_file_name(model: &str, protocol: &Protocol, sampler: Sampler, noise_scal
 }
 
 /// The record in `path` if it is a test-part evaluation of `split` under `protocol` with
-/// the samples, seed and sampler of `c`; `None` if the file is missing, unreadable or
+/// the samples, seed, sampler and noise scale of `c`; `None` if the file is missing, unreadable or
 /// for other settings.
 fn reusable(path: &Path, split: SplitName, protocol: &Protocol, c: &Common) -> Option<Record> {
     let text = std::fs::read_to_string(path).ok()?;
