@@ -129,7 +129,7 @@ mod tests {
             assert_eq!(c[i * 6 + 5], 1.0, "the padding column is untouched");
         }
         matmul(m, n, k, &mut c, 6, av, bv, 0.5, false);
-        assert!((c[8] - 0.5 * want[1 * n + 2]).abs() < 1e-5);
+        assert!((c[8] - 0.5 * want[n + 2]).abs() < 1e-5, "row 1, column 2");
     }
 
     #[test]
