@@ -82,12 +82,6 @@ pub fn exp_nonpositive(x: f32) -> f32 {
     y * scale
 }
 
-/// `v ← softmax(v)` (shifted by the maximum).
-pub fn softmax_in_place(v: &mut [f32]) {
-    let width = v.len();
-    softmax_rows(v, width);
-}
-
 /// Softmax of each row of the row-major `block` (rows of `width`, shifted by their
 /// maxima), with the exponentials taken over the whole block in one loop.
 #[inline(always)]
@@ -148,7 +142,7 @@ mod tests {
         assert_eq!(max(&v), v.iter().copied().fold(f32::NEG_INFINITY, f32::max));
         assert_eq!(max(&[]), f32::NEG_INFINITY);
         let mut s = v.clone();
-        softmax_in_place(&mut s);
+        softmax_rows(&mut s, 37);
         let m = v.iter().copied().fold(f32::NEG_INFINITY, f32::max);
         let z: f32 = v.iter().map(|x| (x - m).exp()).sum();
         for (a, x) in s.iter().zip(&v) {
