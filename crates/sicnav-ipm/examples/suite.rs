@@ -2,8 +2,11 @@
 //!
 //! ```text
 //! cargo run --release -p sicnav-ipm --example suite -- [--nl-dir DIR] [--optima FILE]
-//!     [--macmpec-dir DIR] [--rtol R] [--only NAME] [--linear-solver auto|dense|sparse] [--adaptive] [--verbose]
+//!     [--macmpec-dir DIR] [--rtol R] [--only NAME] [--linear-solver auto|dense|sparse] [--adaptive]
+//!     [--pair-duals] [--verbose]
 //! ```
+//! `--pair-duals` sets [`Settings::mpcc_pair_duals`] (complementarity-consistent start
+//! multipliers for the penalty).
 //! Defaults: the shared `nlp-tests/hs/nl` folder and `nlp-tests/optima.csv`; MacMPEC models
 //! (`nlp-tests/macmpec`) run when `--macmpec-dir` is given or the default folder exists and
 //! `--nl-dir` was not given.
@@ -24,6 +27,7 @@ fn main() -> ExitCode {
     let mut verbose = false;
     let mut linear_solver = LinearSolver::Auto;
     let mut barrier = BarrierStrategy::Monotone;
+    let mut pair_duals = false;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut value = |what: &str| -> Option<String> {
@@ -56,6 +60,7 @@ fn main() -> ExitCode {
             },
             "--verbose" => verbose = true,
             "--adaptive" => barrier = BarrierStrategy::Adaptive,
+            "--pair-duals" => pair_duals = true,
             "--linear-solver" => match value("--linear-solver").as_deref() {
                 Some("auto") => linear_solver = LinearSolver::Auto,
                 Some("dense") => linear_solver = LinearSolver::Dense,
@@ -66,7 +71,7 @@ fn main() -> ExitCode {
                 }
             },
             "-h" | "--help" => {
-                println!("usage: suite [--nl-dir DIR] [--optima FILE] [--macmpec-dir DIR] [--rtol R] [--only NAME] [--linear-solver auto|dense|sparse] [--adaptive] [--verbose]");
+                println!("usage: suite [--nl-dir DIR] [--optima FILE] [--macmpec-dir DIR] [--rtol R] [--only NAME] [--linear-solver auto|dense|sparse] [--adaptive] [--pair-duals] [--verbose]");
                 return ExitCode::SUCCESS;
             }
             other => {
@@ -91,6 +96,7 @@ fn main() -> ExitCode {
         verbose,
         linear_solver,
         barrier,
+        mpcc_pair_duals: pair_duals,
         ..Settings::default()
     };
     let mut rows: Vec<SuiteRow> =

@@ -817,3 +817,68 @@ fn least_squares_multipliers_survive_an_equality_row_eliminated_first() {
         );
     }
 }
+
+/// `min (x₀ − 3)² + (x₁ − 2)²  s.t.  x₀ ≤ 1 (row),  x₁ ≥ 0,  x₁ ⊥ (1 − x₀)`, a lower level's
+/// `λ ⊥ g` in miniature, with the penalty `π = 100`, started at `(x₀, x₁)`, first-iteration
+/// dual infeasibility and the solution, with and without `mpcc_pair_duals`.
+fn pair_duals_toy(x0: [f64; 2], pair_duals: bool) -> (f64, sicnav_ipm::Solution) {
+    let mut p = Toy::new(&[3.0, 2.0]).row(&[(0, 1.0)], f64::NEG_INFINITY, 1.0);
+    p.lower = vec![f64::NEG_INFINITY, 0.0];
+    p.x0 = x0.to_vec();
+    p.pairs = vec![ComplementarityPair {
+        a: ComplementaritySide::Variable(1),
+        b: ComplementaritySide::Constraint(0),
+    }];
+    let settings = Settings {
+        mpcc_init: 100.0,
+        mpcc_pair_duals: pair_duals,
+        least_squares_init_duals: false,
+        nlp_scaling_max_gradient: 0.0,
+        ..Settings::default()
+    };
+    let mut solver = Solver::new(p, settings).unwrap();
+    solver.set_record_iterations(true);
+    let s = solver.solve().unwrap();
+    (s.log[0].inf_du, s)
+}
+
+#[test]
+fn pair_duals_cancel_the_penalty_gradient_of_a_pair_that_holds() {
+    // From (0.5, 0) the row is inactive (1 − x₀ = ½) and x₁ at its bound: the penalty's
+    // gradient π(1 − x₀) = 50 on x₁ is most of the start's dual infeasibility, and the first
+    // step is cut short at x₁'s bound. From (1, 0.5) the row is active and x₁ > 0: the
+    // penalty's π x₁ = 50 on the row. With the pair duals both are cancelled (the log
+    // records the iterate after the first step).
+    for x0 in [[0.5, 0.0], [1.0, 0.5]] {
+        let (du_off, off) = pair_duals_toy(x0, false);
+        let (du_on, on) = pair_duals_toy(x0, true);
+        let what = format!(
+            "{x0:?}: off {:?} {:?}; on {:?} {:?}",
+            off.info, off.log[0], on.info, on.log[0]
+        );
+        for s in [&off, &on] {
+            assert!(s.status().is_solved(), "{what}");
+            assert!(s.info.complementarity_pairs <= 1e-6, "{what}");
+        }
+        // The same local solution (the row active, x₀ = 1).
+        assert!(
+            (on.info.objective - off.info.objective).abs() < 1e-5,
+            "{what}"
+        );
+        assert!(du_off > 3.0 * du_on, "{what}");
+        assert!(on.info.iterations <= off.info.iterations, "{what}");
+        assert!(on.info.factorizations < off.info.factorizations, "{what}");
+    }
+}
+
+#[test]
+fn pair_duals_leave_pairs_that_do_not_hold_or_are_degenerate_alone() {
+    // (0.5, 0.5): neither side at its bound; (1, 0): both. Identical runs either way.
+    for x0 in [[0.5, 0.5], [1.0, 0.0]] {
+        let (du_off, off) = pair_duals_toy(x0, false);
+        let (du_on, on) = pair_duals_toy(x0, true);
+        assert_eq!(du_off.to_bits(), du_on.to_bits(), "{x0:?}");
+        assert_eq!(off.x, on.x, "{x0:?}");
+        assert_eq!(off.info.iterations, on.info.iterations, "{x0:?}");
+    }
+}

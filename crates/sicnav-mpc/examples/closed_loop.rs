@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release -p sicnav-mpc --example closed_loop -- [planner] [episodes] [record.json]`
 //! (defaults `sicnav-cvg`, 10; env `FIRST=i` starts at episode i; `VERIFY`, `PENALTY`, `CTOL`,
-//! `SLACK_Z`, `SLACK_LIN`, `GOAL_H`, `HUMAN_VMAX`, `TURN_RATE`, `TRO_COST` (the T-RO cost), `HORIZON` (N), `MAX_ITER`, `BUDGET_MS`, `TRACE=i` change the configuration or print episode i). With a third argument the observations are written there
+//! `SLACK_Z`, `SLACK_LIN`, `GOAL_H`, `HUMAN_VMAX`, `TURN_RATE`, `TRO_COST` (the T-RO cost), `HORIZON` (N), `MAX_ITER`, `BUDGET_MS`, `OLD_SOLVER` (the solver options before 2026-12-22), `SOLVER_TOL`, `WS_PUSH`, `WS_MU`, `PAIR_DUALS=0|1`, `TRACE=i` change the configuration or print episode i). With a third argument the observations are written there
 //! (one JSON line each: robot, goal, humans, walls) for offline solve-time measurements.
 
 use std::io::Write;
@@ -125,6 +125,21 @@ fn main() {
     }
     if let Ok(p) = std::env::var("HORIZON") {
         config.horizon = p.parse().expect("HORIZON");
+    }
+    if std::env::var_os("OLD_SOLVER").is_some() {
+        config.solver = sicnav_mpc::SolverOptions::before_2026_12_22();
+    }
+    if let Ok(p) = std::env::var("SOLVER_TOL") {
+        config.solver.tolerance = p.parse().expect("SOLVER_TOL");
+    }
+    if let Ok(p) = std::env::var("WS_PUSH") {
+        config.solver.warm_start_bound_push = p.parse().expect("WS_PUSH");
+    }
+    if let Ok(p) = std::env::var("WS_MU") {
+        config.solver.warm_start_mu = p.parse().expect("WS_MU");
+    }
+    if let Ok(p) = std::env::var("PAIR_DUALS") {
+        config.solver.complementarity_duals = p != "0";
     }
     if let Ok(p) = std::env::var("MAX_ITER") {
         config.max_iterations = p.parse().expect("MAX_ITER");

@@ -201,6 +201,51 @@ impl Default for OrcaModel {
     }
 }
 
+/// How each MPC solve is started and when it stops (sicnav-ipm settings the planner sets;
+/// the reference acados stops at 1e-3 on every residual, §1.9).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SolverOptions {
+    /// Interior-point tolerance on the scaled KKT error (and the acceptable level reached
+    /// after three iterations); the violation and complementarity tolerances are 1e-4 too.
+    pub tolerance: f64,
+    /// Initial barrier parameter μ₀ of a warm-started solve.
+    pub warm_start_mu: f64,
+    /// Relative bound push of the warm start: how far inside its bounds every variable and
+    /// slack starts (the inactive multipliers λ, which the warm start has at 0, start here).
+    pub warm_start_bound_push: f64,
+    /// Start with multipliers that cancel the complementarity penalty's gradient at the warm
+    /// start ([`sicnav_ipm::Settings::mpcc_pair_duals`]): the warm start's lower levels are
+    /// solved, so every pair holds there, and without them the penalty `π = 100` makes a
+    /// dual infeasibility of about `π·max(λ, g)` that costs the first iterations.
+    pub complementarity_duals: bool,
+}
+
+impl Default for SolverOptions {
+    /// The measured choice of 2026-12-22 (docs/mpc.md): SICNav-CVG needs 14.0 instead of
+    /// 18.95 iterations per solve over 30 corridor episodes, with the same closed loop.
+    fn default() -> Self {
+        SolverOptions {
+            tolerance: 1e-4,
+            warm_start_mu: 1e-2,
+            warm_start_bound_push: 1e-2,
+            complementarity_duals: true,
+        }
+    }
+}
+
+impl SolverOptions {
+    /// The settings used until 2026-12-22: tolerance 1e-6 (acceptable 1e-4), bound push
+    /// 1e-3, multipliers from zero.
+    pub fn before_2026_12_22() -> Self {
+        SolverOptions {
+            tolerance: 1e-6,
+            warm_start_mu: 1e-2,
+            warm_start_bound_push: 1e-3,
+            complementarity_duals: false,
+        }
+    }
+}
+
 /// The MPC configuration.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MpcConfig {
@@ -241,6 +286,9 @@ pub struct MpcConfig {
     pub time_budget: Duration,
     /// Interior-point iteration limit per solve.
     pub max_iterations: usize,
+    /// Tolerances and warm-start settings of the solver.
+    #[serde(default)]
+    pub solver: SolverOptions,
     /// Acceptance: largest constraint violation of an accepted solution (§1.9: 5e-2).
     pub acceptance_violation: f64,
     /// Use the reference's initial state: `v_prev = +‖velocity‖`, `ω_prev = 0` (§1.2).
@@ -268,6 +316,7 @@ impl MpcConfig {
             goals: GoalModel::Cvg,
             time_budget: Duration::from_millis(50),
             max_iterations: 100,
+            solver: SolverOptions::default(),
             acceptance_violation: 5e-2,
             bug_compatible_initial_state: false,
         }
@@ -387,6 +436,16 @@ impl MpcConfig {
         }
         if self.max_iterations == 0 {
             return bad("max_iterations must be positive");
+        }
+        let so = &self.solver;
+        let positive_ok = [so.tolerance, so.warm_start_mu]
+            .iter()
+            .all(|v| *v > 0.0 && v.is_finite());
+        let push_ok = so.warm_start_bound_push > 0.0 && so.warm_start_bound_push < 0.5;
+        if !(positive_ok && push_ok) {
+            return bad(
+                "solver tolerance and warm-start mu must be positive, bound push in (0, 0.5)",
+            );
         }
         let m = &self.orca;
         let positive = [

@@ -39,7 +39,9 @@ mod test_support;
 mod verify;
 mod warm_start;
 
-pub use config::{GoalModel, HumanModel, MpcConfig, OrcaModel, SampleModel, Weights};
+pub use config::{
+    GoalModel, HumanModel, MpcConfig, OrcaModel, SampleModel, SolverOptions, Weights,
+};
 pub use error::MpcError;
 pub use planner::{Decision, MpcPlanner, StepReport};
 pub use problem::{Layout, MpcData, MpcProblem, SampleGoals};

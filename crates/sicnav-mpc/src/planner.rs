@@ -498,7 +498,7 @@ impl MpcPlanner {
     fn settings(&self, remaining: f64) -> Settings {
         let m = &self.config.orca;
         Settings {
-            tol: 1e-6,
+            tol: self.config.solver.tolerance,
             acceptable_tol: 1e-4,
             acceptable_iter: 3,
             max_iter: self.config.max_iterations,
@@ -521,6 +521,7 @@ impl MpcPlanner {
             // 21 at the iteration limit): the penalised complementarity pairs keep the bound
             // multipliers far from the estimate's stationarity anyway.
             least_squares_init_duals: false,
+            mpcc_pair_duals: self.config.solver.complementarity_duals,
             ..Settings::default()
         }
     }
@@ -581,8 +582,8 @@ impl MpcPlanner {
                 y: None,
                 z_lower: None,
                 z_upper: None,
-                mu: Some(1e-2),
-                bound_push: Some(1e-3),
+                mu: Some(self.config.solver.warm_start_mu),
+                bound_push: Some(self.config.solver.warm_start_bound_push),
             })
             .map_err(|e| MpcError::Solver(e.to_string()))?;
         let ts = Instant::now();

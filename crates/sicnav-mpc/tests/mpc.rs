@@ -57,6 +57,23 @@ fn reference_configuration_is_valid() {
         ..MpcConfig::reference()
     };
     assert!(MpcPlanner::new("x", bad).is_err());
+    // Solver options: NaN or nonpositive tolerances and pushes outside (0, 0.5) are errors.
+    for (tol, mu, push) in [
+        (f64::NAN, 1e-2, 1e-2),
+        (0.0, 1e-2, 1e-2),
+        (1e-4, -1.0, 1e-2),
+        (1e-4, 1e-2, 0.5),
+        (1e-4, 1e-2, f64::NAN),
+    ] {
+        let mut c = MpcConfig::sicnav_cvg();
+        c.solver.tolerance = tol;
+        c.solver.warm_start_mu = mu;
+        c.solver.warm_start_bound_push = push;
+        assert!(c.validate().is_err(), "{tol} {mu} {push}");
+    }
+    let mut old = MpcConfig::sicnav_cvg();
+    old.solver = sicnav_mpc::SolverOptions::before_2026_12_22();
+    assert!(old.validate().is_ok());
 }
 
 #[test]

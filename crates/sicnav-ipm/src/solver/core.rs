@@ -678,6 +678,7 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
                     "  iter {:>3} mu={:.2e} e0={e0:.2e} pr={:.2e} du={:.2e} co={compl0:.2e}",
                     self.out.iterations, self.mu, res.primal, res.dual
                 );
+                self.trace_dual_residual();
             }
             // Step.
             match self.iteration(&mut hook) {
@@ -1074,6 +1075,69 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
         (prim, dual)
     }
 
+    /// Trace: the largest entries of the dual residual `∇L − z_L + z_U`.
+    fn trace_dual_residual(&self) {
+        let mut r: Vec<(f64, usize)> = (0..self.p.n)
+            .filter(|&j| self.p.xkind[j] != Kind::Fixed)
+            .map(|j| (self.grad_lag[j] - self.it.zl[j] + self.it.zu[j], j))
+            .collect();
+        r.sort_by(|a, b| b.0.abs().total_cmp(&a.0.abs()));
+        let top: Vec<String> = r
+            .iter()
+            .take(8)
+            .map(|&(v, j)| {
+                format!(
+                    "x{j}={:.2e}:{v:.1e}(g{:.1e} zl{:.1e} zu{:.1e})",
+                    self.it.x[j], self.grad_lag[j], self.it.zl[j], self.it.zu[j]
+                )
+            })
+            .collect();
+        eprintln!("    dual residual: {}", top.join(" "));
+    }
+
+    /// Trace: the entries that limit the primal and dual fraction-to-boundary steps.
+    fn trace_step_limits(&self, d: &Direction) {
+        let tau = self.tau;
+        let mut worst: [(f64, String); 2] = [(1.0, String::new()), (1.0, String::new())];
+        let mut note = |w: usize, v: f64, dv: f64, what: String| {
+            let a = fraction_to_boundary(1.0, v, dv, tau);
+            if a < worst[w].0 {
+                worst[w] = (a, format!("{what} v={v:.2e} d={dv:.2e}"));
+            }
+        };
+        for j in 0..self.p.n {
+            let k = self.p.xkind[j];
+            let (dl, du) = self.slacks_x(j);
+            if k.has_lower() {
+                note(0, dl, d.x[j], format!("x{j}-l"));
+                note(1, self.it.zl[j], d.zl[j], format!("zl{j}"));
+            }
+            if k.has_upper() {
+                note(0, du, -d.x[j], format!("u-x{j}"));
+                note(1, self.it.zu[j], d.zu[j], format!("zu{j}"));
+            }
+        }
+        for i in 0..self.p.m {
+            if !self.is_ineq(i) {
+                continue;
+            }
+            let k = self.p.ckind[i];
+            let (dl, du) = self.slacks_s(i);
+            if k.has_lower() {
+                note(0, dl, d.s[i], format!("s{i}-l"));
+                note(1, self.it.vl[i], d.vl[i], format!("vl{i}"));
+            }
+            if k.has_upper() {
+                note(0, du, -d.s[i], format!("u-s{i}"));
+                note(1, self.it.vu[i], d.vu[i], format!("vu{i}"));
+            }
+        }
+        eprintln!(
+            "    step limits: primal {:.3e} at {}; dual {:.3e} at {}",
+            worst[0].0, worst[0].1, worst[1].0, worst[1].1
+        );
+    }
+
     /// Directional derivative of the barrier function along `(Δx, Δs)`.
     fn barrier_slope(&self, d: &Direction) -> f64 {
         let mut g = 0.0;
@@ -1193,6 +1257,9 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
             .collect();
         let d = self.direction(&cres)?;
         let (alpha_max, alpha_z) = self.max_steps(&d);
+        if self.trace {
+            self.trace_step_limits(&d);
+        }
         let theta0 = theta(self.p, &self.ev.c, &self.it.s);
         let phi0 = barrier_value(self.p, self.ev.f, &self.it.x, &self.it.s, self.mu)
             .ok_or(Status::NumericalError)?;

@@ -386,6 +386,25 @@ impl<P: Nlp> Solver<P> {
                 for z in [start.zl.as_mut(), start.zu.as_mut()].into_iter().flatten() {
                     z.resize(nw, 0.0);
                 }
+                if outer == 1
+                    && self.settings.mpcc_pair_duals
+                    && self.settings.mpcc == MpccStrategy::Penalty
+                {
+                    let x = match &start.x {
+                        Some(x) => x.clone(),
+                        None => {
+                            let mut x = vec![0.0; n];
+                            self.problem.initial_point(&mut x);
+                            w.extend_point(&mut x);
+                            x
+                        }
+                    };
+                    let push = start.bound_push.unwrap_or(self.settings.bound_push);
+                    let y = start.y.get_or_insert_with(|| vec![0.0; mw]);
+                    let zl = start.zl.get_or_insert_with(|| vec![0.0; nw]);
+                    let zu = start.zu.get_or_insert_with(|| vec![0.0; nw]);
+                    w.add_pair_duals(&x, push, y, zl, zu);
+                }
                 let (out, stats) = run_once(
                     &w,
                     &self.pattern,

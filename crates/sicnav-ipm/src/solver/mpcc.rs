@@ -360,6 +360,58 @@ impl<'a> MpccNlp<'a> {
         }
     }
 
+    /// Multipliers that cancel the penalty's gradient at the start of the pairs that hold
+    /// there (see [`Settings::mpcc_pair_duals`](super::Settings::mpcc_pair_duals)).
+    ///
+    /// With both sides' values floored at the bound push `push` (where the interior point
+    /// will start them), `∇(πab) = πb∇a + πa∇b`. Each side gets the multiplier of its bound
+    /// that cancels its term: for a variable side `a = ±(x_j − l)`, `z_{L/U,j} += πb`; for a
+    /// constraint side `a = ±(c_i − l)`, `y_i −= ±πb` (`L = f + yᵀc − z_Lᵀ(x − l) +
+    /// z_Uᵀ(x − u)`). Only pairs with exactly one side at its bound (within ten pushes) get
+    /// them: where neither side is, the pair does not hold and the penalty's gradient is a
+    /// real force on the iterate; where both are, the start does not say which side is
+    /// active. `x` has the wrapper's length; `y`, `zl`, `zu` are added to.
+    pub(crate) fn add_pair_duals(
+        &self,
+        x: &[f64],
+        push: f64,
+        y: &mut [f64],
+        zl: &mut [f64],
+        zu: &mut [f64],
+    ) {
+        if self.relaxation() {
+            return;
+        }
+        let mut sc = self.scratch.borrow_mut();
+        self.ensure_constraints(x, &mut sc);
+        // (value floored at the push, whether the side is at its bound).
+        let start = |s: &Side| {
+            let v = self.side_value(s, x, &sc);
+            let p = push * s.bound.abs().max(1.0);
+            if v.is_finite() {
+                (v.max(p), v <= 10.0 * p)
+            } else {
+                (0.0, false)
+            }
+        };
+        for (a, b) in &self.st.pairs {
+            let (sa, sb) = (start(a), start(b));
+            if sa.1 == sb.1 {
+                // Both sides at their bounds (degenerate: which one is active is not known)
+                // or neither (the pair does not hold).
+                continue;
+            }
+            for (side, (other, _)) in [(a, sb), (b, sa)] {
+                let w = self.param * other;
+                match side.side {
+                    ComplementaritySide::Variable(j) if side.sign > 0.0 => zl[j] += w,
+                    ComplementaritySide::Variable(j) => zu[j] += w,
+                    ComplementaritySide::Constraint(i) => y[i] -= side.sign * w,
+                }
+            }
+        }
+    }
+
     fn relaxation(&self) -> bool {
         self.mode == MpccStrategy::Relaxation
     }

@@ -117,6 +117,13 @@ pub struct Settings {
     pub mpcc_factor: f64,
     /// Maximum number of outer complementarity solves.
     pub mpcc_max_outer: usize,
+    /// Penalty strategy: start the first outer solve with multipliers that cancel the
+    /// penalty's gradient `π(b∇a + a∇b)` at the starting point (the pair sides' bound
+    /// multipliers `z = πb` and constraint multipliers `y = ∓πa`, added to those of the warm
+    /// start, or to zero without one: the least-squares estimate is then not made). Without them a start whose pairs hold (`a = 0 < b` or `b = 0 < a`) has a
+    /// dual infeasibility of order `π·max(a, b)`, which the interior point removes with short
+    /// steps over several iterations.
+    pub mpcc_pair_duals: bool,
     /// Print one line per iteration to standard error.
     pub verbose: bool,
 }
@@ -153,6 +160,7 @@ impl Default for Settings {
             mpcc_relax_init: 1.0,
             mpcc_factor: 10.0,
             mpcc_max_outer: 10,
+            mpcc_pair_duals: false,
             verbose: false,
         }
     }
@@ -269,7 +277,7 @@ setters!(
     restoration: bool, perturbation_memory: bool, linear_solver: LinearSolver, dense_threshold: usize,
     sparse_ordering: crate::solver::kkt::KktOrdering,
     mpcc: MpccStrategy, mpcc_tol: f64, mpcc_init: f64, mpcc_relax_init: f64, mpcc_factor: f64,
-    mpcc_max_outer: usize, verbose: bool,
+    mpcc_max_outer: usize, mpcc_pair_duals: bool, verbose: bool,
 );
 
 impl SettingsBuilder {
