@@ -10,7 +10,9 @@
 //! start). Before criterion runs, one untimed pass prints the median, p99 and max of the
 //! per-call times and the mean interior-point iterations.
 //!
-//! Run: `cargo bench --bench mpc_step`.
+//! Run: `cargo bench --bench mpc_step`. With `MPC_BENCH_OLD_SOLVER=1` every preset uses
+//! `SolverOptions::before_2026_12_22()` (tolerance 1e-6, bound push 1e-3, no pair duals), for
+//! A/B runs of the same binary.
 
 use std::time::Instant;
 
@@ -90,7 +92,11 @@ fn bench(c: &mut Criterion) {
             },
         ),
     ];
-    for (name, config) in presets {
+    let old_solver = std::env::var_os("MPC_BENCH_OLD_SOLVER").is_some();
+    for (name, mut config) in presets {
+        if old_solver {
+            config.solver = sicnav::mpc::SolverOptions::before_2026_12_22();
+        }
         let label = format!("{name}/n{}", config.horizon);
         let Ok(mut planner) = MpcPlanner::new(name, config) else {
             eprintln!("{label}: invalid configuration, skipped");

@@ -119,8 +119,8 @@ pub(crate) fn line_value(kind: LineKind, th: &[f64], p: &LineParams) -> ([f64; 2
 }
 
 /// Normal and the first and second derivatives of the normal and the offset with respect to `θ` (entries past
-/// the arity are zero).
-#[derive(Debug, Clone, Copy)]
+/// the arity are zero from [`line_jet`]; [`line_jet_into`] leaves them as they were).
+#[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct LineJet {
     /// The normal (the Hessian needs only the derivatives; the tests compare it).
     #[cfg_attr(not(test), allow(dead_code))]
@@ -149,23 +149,13 @@ fn empty_gradient(n: [f64; 2]) -> LineGradient {
     }
 }
 
-fn empty_jet(n: [f64; 2]) -> LineJet {
-    LineJet {
-        n,
-        dn: [[0.0; MAX_THETA]; 2],
-        db: [0.0; MAX_THETA],
-        hn: [[[0.0; MAX_THETA]; MAX_THETA]; 2],
-        hb: [[0.0; MAX_THETA]; MAX_THETA],
-    }
-}
-
-/// Jet of a wall line: its four inputs `θ = [p_A, v_A]` seeded directly.
-fn wall_jet(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
+/// Jet of a wall line: its four inputs `θ = [p_A, v_A]` seeded directly (entries `[..4]`).
+fn wall_jet_into(kind: LineKind, th: &[f64], p: &LineParams, jet: &mut LineJet) {
     let vars: [Dual2<4>; 4] = std::array::from_fn(|i| Dual2::variable(th[i], i));
     let line = line_of(kind, &vars, p);
     let n = line.normal();
     let b = line.offset();
-    let mut jet = empty_jet([n.x.re, n.y.re]);
+    jet.n = [n.x.re, n.y.re];
     for i in 0..4 {
         jet.dn[0][i] = n.x.du[i];
         jet.dn[1][i] = n.y.du[i];
@@ -176,7 +166,6 @@ fn wall_jet(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
             jet.hb[i][j] = b.hess[i][j];
         }
     }
-    jet
 }
 
 /// First derivatives of a wall line (first-order [`Dual`]).
@@ -345,14 +334,14 @@ impl AgentCoordinates {
     }
 }
 
-/// Jet of an agent line (see [`AgentCoordinates`]).
+/// Jet of an agent line (see [`AgentCoordinates`]), entries `[..arity]`.
 #[allow(clippy::needless_range_loop)] // `a` indexes the q block of several matrices
-fn agent_jet(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
+fn agent_jet_into(kind: LineKind, th: &[f64], p: &LineParams, jet: &mut LineJet) {
     let c = AgentCoordinates::new(kind, th, p);
     let q: [Dual2<4>; 4] = std::array::from_fn(|i| Dual2::variable(c.q[i], i));
     let (line, invalid) = c.line(q, p);
     let n = line.normal();
-    let mut jet = empty_jet([n.x.re, n.y.re]);
+    jet.n = [n.x.re, n.y.re];
     // φ-gradients and φ-Hessians of n_x, n_y (functions of q alone) and b.
     let mut g = [[0.0; 6]; 3];
     let mut h = [[[0.0; 6]; 6]; 3];
@@ -377,14 +366,13 @@ fn agent_jet(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
             h[2][a][5] = n.y.du[a];
         }
     }
-    let LineJet { dn, db, hn, hb, .. } = &mut jet;
+    let LineJet { dn, db, hn, hb, .. } = jet;
     let [dn0, dn1] = dn;
     c.gradient(&g[0], dn0);
     c.gradient(&g[1], dn1);
     c.gradient(&g[2], db);
     let [hn0, hn1] = hn;
     c.hessians([&g[0], &g[1], &g[2]], [&h[0], &h[1], &h[2]], [hn0, hn1, hb]);
-    jet
 }
 
 /// First derivatives of an agent line (see [`AgentCoordinates`]).
@@ -417,11 +405,21 @@ pub(crate) fn line_gradient(kind: LineKind, th: &[f64], p: &LineParams) -> LineG
     }
 }
 
-/// The jet of the line of `kind` at `θ`.
+/// The jet of the line of `kind` at `θ` (entries past the arity zero).
+#[cfg(test)]
 pub(crate) fn line_jet(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
+    let mut jet = LineJet::default();
+    line_jet_into(kind, th, p, &mut jet);
+    jet
+}
+
+/// The jet of the line of `kind` at `θ` into `jet`: the entries up to the arity `len(θ)`
+/// (and `n`) are overwritten, the others left as they are (a reused buffer is not zeroed:
+/// the group Hessian reads only the arity's entries).
+pub(crate) fn line_jet_into(kind: LineKind, th: &[f64], p: &LineParams, jet: &mut LineJet) {
     match kind {
-        LineKind::Human | LineKind::Robot => agent_jet(kind, th, p),
-        LineKind::Wall(..) => wall_jet(kind, th, p),
+        LineKind::Human | LineKind::Robot => agent_jet_into(kind, th, p, jet),
+        LineKind::Wall(..) => wall_jet_into(kind, th, p, jet),
     }
 }
 
@@ -541,7 +539,10 @@ mod tests {
         let vars: [Dual2<N>; N] = std::array::from_fn(|i| Dual2::variable(th[i], i));
         let line = line_of(kind, &vars, p);
         let (n, b) = (line.normal(), line.offset());
-        let mut jet = empty_jet([n.x.re, n.y.re]);
+        let mut jet = LineJet {
+            n: [n.x.re, n.y.re],
+            ..LineJet::default()
+        };
         for i in 0..N {
             jet.dn[0][i] = n.x.du[i];
             jet.dn[1][i] = n.y.du[i];

@@ -24,7 +24,8 @@
 use std::collections::BTreeSet;
 
 use crate::human_lines::{
-    line_gradient, line_jet, line_value, pref_velocity_jet, LineKind, LineParams, MAX_THETA,
+    line_gradient, line_jet_into, line_value, pref_velocity_jet, LineJet, LineKind, LineParams,
+    MAX_THETA,
 };
 
 /// Index arithmetic of one group (human `i`, stage `k`) with `H` humans and `W` walls.
@@ -150,6 +151,8 @@ pub(crate) struct GroupScratch {
     pub(crate) jac: Vec<f64>,
     /// Row-major `len × len` Hessian (full, symmetric).
     pub(crate) hess: Vec<f64>,
+    /// The jet of the line being differentiated (reused, not zeroed between lines).
+    pub(crate) jet: LineJet,
 }
 
 impl KktGroup {
@@ -359,7 +362,7 @@ impl KktGroup {
     pub(crate) fn hessian(&self, z: &[f64], p: &KktParams, mu: &[f64], scratch: &mut GroupScratch) {
         let s = self.shape;
         let (len, v, nl) = (s.len(), s.v(), s.lines());
-        let h = &mut scratch.hess;
+        let GroupScratch { hess: h, jet, .. } = scratch;
         h.clear();
         h.resize(len * len, 0.0);
         let mut sym = |a: usize, b: usize, val: f64| {
@@ -391,7 +394,7 @@ impl KktGroup {
         for j in 0..nl {
             let (idx, th, len) = self.theta_values(j, z);
             let idx = &idx[..len];
-            let jet = line_jet(self.kinds[j], &th[..len], &p.line);
+            line_jet_into(self.kinds[j], &th[..len], &p.line, jet);
             let lj = z[s.lambda(j)];
             let mr = mu[s.primal_row(j)];
             for (t, &a) in idx.iter().enumerate() {

@@ -1258,6 +1258,7 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
         let d = self.direction(&cres)?;
         let (alpha_max, alpha_z) = self.max_steps(&d);
         if self.trace {
+            eprintln!("    δ_w = {delta_w:.2e}");
             self.trace_step_limits(&d);
         }
         let theta0 = theta(self.p, &self.ev.c, &self.it.s);
