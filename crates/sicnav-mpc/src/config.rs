@@ -205,8 +205,9 @@ impl Default for OrcaModel {
 /// the reference acados stops at 1e-3 on every residual, §1.9).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SolverOptions {
-    /// Interior-point tolerance on the scaled KKT error (and the acceptable level reached
-    /// after three iterations); the violation and complementarity tolerances are 1e-4 too.
+    /// Interior-point tolerance on the scaled KKT error (the violation and complementarity
+    /// tolerances are 1e-4; a solve also ends after three iterations at the acceptable
+    /// level 1e-4).
     pub tolerance: f64,
     /// Initial barrier parameter μ₀ of a warm-started solve.
     pub warm_start_mu: f64,

@@ -519,7 +519,8 @@ impl MpcPlanner {
             // 2026-12-15, so every solve had started from zero) SICNav-CVG needs 20.0
             // iterations per solve instead of 18.95 (30 closed-loop episodes, 30 instead of
             // 21 at the iteration limit): the penalised complementarity pairs keep the bound
-            // multipliers far from the estimate's stationarity anyway.
+            // multipliers far from the estimate's stationarity anyway. (With the pair duals
+            // the start's `y` is given, and no estimate is made either way.)
             least_squares_init_duals: false,
             mpcc_pair_duals: self.config.solver.complementarity_duals,
             ..Settings::default()

@@ -118,11 +118,12 @@ pub struct Settings {
     /// Maximum number of outer complementarity solves.
     pub mpcc_max_outer: usize,
     /// Penalty strategy: start the first outer solve with multipliers that cancel the
-    /// penalty's gradient `π(b∇a + a∇b)` at the starting point (the pair sides' bound
-    /// multipliers `z = πb` and constraint multipliers `y = ∓πa`, added to those of the warm
-    /// start, or to zero without one: the least-squares estimate is then not made). Without them a start whose pairs hold (`a = 0 < b` or `b = 0 < a`) has a
-    /// dual infeasibility of order `π·max(a, b)`, which the interior point removes with short
-    /// steps over several iterations.
+    /// penalty's gradient `π(b∇a + a∇b)` at the starting point, for every pair with exactly
+    /// one side at its bound (the sides' bound multipliers `z = πb` and constraint
+    /// multipliers `y = ∓πa`, added to those of the warm start, or to zero without one: the
+    /// least-squares estimate is then not made). Without them a start whose pairs hold
+    /// (`a = 0 < b` or `b = 0 < a`) has a dual infeasibility of order `π·max(a, b)`, which
+    /// the interior point removes with short steps over several iterations.
     pub mpcc_pair_duals: bool,
     /// Print one line per iteration to standard error.
     pub verbose: bool,
