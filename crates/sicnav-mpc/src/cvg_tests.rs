@@ -103,3 +103,58 @@ fn warm_start_satisfies_the_kkt_rows() {
         assert!(check.max_velocity_error < 1e-5, "{check:?}");
     }
 }
+
+/// The line jets cached between the Jacobian and the Hessian of one point: evaluations in any
+/// order at changing points, and after new data with moved walls (the same variables), equal
+/// those of a fresh transcription.
+#[test]
+fn cached_line_jets_never_go_stale() {
+    let config = MpcConfig::sicnav_cvg();
+    let mut rng = Rng(77);
+    let data = corridor_data(4, &mut rng);
+    let mut p = MpcProblem::new(&config, data.clone());
+    let (nj, nh) = (
+        p.jacobian_structure().0.len(),
+        p.hessian_structure().0.len(),
+    );
+    let lambda: Vec<f64> = (0..p.num_cons()).map(|_| rng.uniform(-1.0, 1.0)).collect();
+    let fresh = |p: &MpcProblem, z: &[f64]| {
+        let q = MpcProblem::new(&config, p.data().clone());
+        let (mut j, mut h) = (vec![0.0; nj], vec![0.0; nh]);
+        q.jacobian_values(z, &mut j);
+        q.hessian_values(z, 1.0, &lambda, &mut h);
+        (j, h)
+    };
+    let za = random_point(&p, &mut rng);
+    let zb = random_point(&p, &mut rng);
+    let (mut j, mut h) = (vec![0.0; nj], vec![0.0; nh]);
+    // Hessian at a, Jacobian at b, Hessian at b, Jacobian at a.
+    p.hessian_values(&za, 1.0, &lambda, &mut h);
+    assert_eq!(h, fresh(&p, &za).1);
+    p.jacobian_values(&zb, &mut j);
+    assert_eq!(j, fresh(&p, &zb).0);
+    p.hessian_values(&zb, 1.0, &lambda, &mut h);
+    assert_eq!(h, fresh(&p, &zb).1);
+    p.jacobian_values(&za, &mut j);
+    assert_eq!(j, fresh(&p, &za).0);
+    // New data with the walls rotated and moved (the same variables), evaluated at the same
+    // point as just before: the cache must not serve the old walls' jets.
+    let (j_before, h_before) = (j.clone(), {
+        p.hessian_values(&za, 1.0, &lambda, &mut h);
+        h.clone()
+    });
+    let mut moved = data;
+    for w in moved.walls.iter_mut() {
+        w.0 = [0.5 * w.0[0] + 0.1, w.0[1] - 0.3];
+        w.1 = [0.5 * w.1[0] - 0.1, w.1[1] + 0.3];
+    }
+    p.set_data(moved);
+    p.jacobian_values(&za, &mut j);
+    p.hessian_values(&za, 1.0, &lambda, &mut h);
+    let (jf, hf) = fresh(&p, &za);
+    assert!(j == jf && h == hf, "stale jets after set_data");
+    assert!(
+        j != j_before && h != h_before,
+        "the moved walls must change the derivatives"
+    );
+}

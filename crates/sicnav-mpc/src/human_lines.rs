@@ -9,7 +9,7 @@
 //!   `v_prev·(cosθ, sinθ)`;
 //! * against a wall segment: `[p_A, v_A]` (4).
 
-use sicnav_orca::{agent_line, AgentPair, Dual, Dual2, Line, OrcaOptions, Real, Vector2};
+use sicnav_orca::{agent_line, AgentPair, Dual2, Line, OrcaOptions, Real, Vector2};
 
 use crate::config::OrcaModel;
 use crate::static_line::static_segment_line;
@@ -131,24 +131,6 @@ pub(crate) struct LineJet {
     pub(crate) hb: [[f64; MAX_THETA]; MAX_THETA],
 }
 
-/// Normal and the first derivatives of the normal and the offset with respect to `θ` (entries
-/// past the arity are zero): the first-order part of a [`LineJet`], for the Jacobian (a ninth
-/// of the jet's size, which is zeroed and copied on every call).
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct LineGradient {
-    pub(crate) n: [f64; 2],
-    pub(crate) dn: [[f64; MAX_THETA]; 2],
-    pub(crate) db: [f64; MAX_THETA],
-}
-
-fn empty_gradient(n: [f64; 2]) -> LineGradient {
-    LineGradient {
-        n,
-        dn: [[0.0; MAX_THETA]; 2],
-        db: [0.0; MAX_THETA],
-    }
-}
-
 /// Jet of a wall line: its four inputs `θ = [p_A, v_A]` seeded directly (entries `[..4]`).
 fn wall_jet_into(kind: LineKind, th: &[f64], p: &LineParams, jet: &mut LineJet) {
     let vars: [Dual2<4>; 4] = std::array::from_fn(|i| Dual2::variable(th[i], i));
@@ -166,19 +148,6 @@ fn wall_jet_into(kind: LineKind, th: &[f64], p: &LineParams, jet: &mut LineJet) 
             jet.hb[i][j] = b.hess[i][j];
         }
     }
-}
-
-/// First derivatives of a wall line (first-order [`Dual`]).
-fn wall_gradient(kind: LineKind, th: &[f64], p: &LineParams) -> LineGradient {
-    let vars: [Dual<4>; 4] = std::array::from_fn(|i| Dual::variable(th[i], i));
-    let line = line_of(kind, &vars, p);
-    let n = line.normal();
-    let b = line.offset();
-    let mut jet = empty_gradient([n.x.re, n.y.re]);
-    jet.dn[0][..4].copy_from_slice(&n.x.du);
-    jet.dn[1][..4].copy_from_slice(&n.y.du);
-    jet.db[..4].copy_from_slice(&b.du);
-    jet
 }
 
 /// An agent line through its reduced coordinates.
@@ -375,36 +344,6 @@ fn agent_jet_into(kind: LineKind, th: &[f64], p: &LineParams, jet: &mut LineJet)
     c.hessians([&g[0], &g[1], &g[2]], [&h[0], &h[1], &h[2]], [hn0, hn1, hb]);
 }
 
-/// First derivatives of an agent line (see [`AgentCoordinates`]).
-fn agent_gradient(kind: LineKind, th: &[f64], p: &LineParams) -> LineGradient {
-    let c = AgentCoordinates::new(kind, th, p);
-    let q: [Dual<4>; 4] = std::array::from_fn(|i| Dual::variable(c.q[i], i));
-    let (line, invalid) = c.line(q, p);
-    let n = line.normal();
-    let mut jet = empty_gradient([n.x.re, n.y.re]);
-    let mut g = [0.0; 6];
-    for (comp, nc) in [n.x, n.y].iter().enumerate() {
-        g[..4].copy_from_slice(&nc.du);
-        c.gradient(&g, &mut jet.dn[comp]);
-    }
-    if !invalid {
-        let b = n.dot(line.point);
-        g[..4].copy_from_slice(&b.du);
-        g[4] = n.x.re;
-        g[5] = n.y.re;
-        c.gradient(&g, &mut jet.db);
-    }
-    jet
-}
-
-/// The line's value and first derivatives only (first-order [`Dual`]).
-pub(crate) fn line_gradient(kind: LineKind, th: &[f64], p: &LineParams) -> LineGradient {
-    match kind {
-        LineKind::Human | LineKind::Robot => agent_gradient(kind, th, p),
-        LineKind::Wall(..) => wall_gradient(kind, th, p),
-    }
-}
-
 /// The jet of the line of `kind` at `θ` (entries past the arity zero).
 #[cfg(test)]
 pub(crate) fn line_jet(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
@@ -588,20 +527,17 @@ mod tests {
                 } else {
                     direct_jet::<8>(kind, &th, &p)
                 };
-                let (ours, grad) = (line_jet(kind, &th, &p), line_gradient(kind, &th, &p));
+                let ours = line_jet(kind, &th, &p);
                 if ours.db.iter().all(|&v| v == 0.0) {
                     invalidated += 1;
                 }
                 for c in 0..2 {
                     assert_eq!(ours.n[c], reference.n[c]);
-                    assert_eq!(grad.n[c], reference.n[c]);
                 }
                 for i in 0..n {
                     assert!(close(ours.db[i], reference.db[i]), "{kind:?} db {i}");
-                    assert!(close(grad.db[i], reference.db[i]), "{kind:?} grad db {i}");
                     for c in 0..2 {
                         assert!(close(ours.dn[c][i], reference.dn[c][i]));
-                        assert!(close(grad.dn[c][i], reference.dn[c][i]));
                     }
                     for j in 0..n {
                         assert!(

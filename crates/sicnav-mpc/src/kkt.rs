@@ -24,8 +24,7 @@
 use std::collections::BTreeSet;
 
 use crate::human_lines::{
-    line_gradient, line_jet_into, line_value, pref_velocity_jet, LineJet, LineKind, LineParams,
-    MAX_THETA,
+    line_jet_into, line_value, pref_velocity_jet, LineJet, LineKind, LineParams, MAX_THETA,
 };
 
 /// Index arithmetic of one group (human `i`, stage `k`) with `H` humans and `W` walls.
@@ -151,8 +150,34 @@ pub(crate) struct GroupScratch {
     pub(crate) jac: Vec<f64>,
     /// Row-major `len × len` Hessian (full, symmetric).
     pub(crate) hess: Vec<f64>,
-    /// The jet of the line being differentiated (reused, not zeroed between lines).
-    pub(crate) jet: LineJet,
+}
+
+/// The line jets of one group cached with the local inputs they were computed at: the
+/// interior point evaluates the Jacobian and then the Hessian at the same point, and both
+/// need the same jets (the Jacobian their first-order part).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct CachedJets {
+    /// Local inputs of the jets (bitwise; empty: none yet).
+    at: Vec<f64>,
+    /// One jet per line.
+    pub(crate) jets: Vec<LineJet>,
+}
+
+impl CachedJets {
+    /// Makes the jets those of `group` at `z`, computing them unless they already are.
+    pub(crate) fn refresh(&mut self, group: &KktGroup, z: &[f64], p: &KktParams) {
+        let same = self.at.len() == z.len()
+            && self
+                .at
+                .iter()
+                .zip(z)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+        if !same {
+            group.line_jets(z, p, &mut self.jets);
+            self.at.clear();
+            self.at.extend_from_slice(z);
+        }
+    }
 }
 
 impl KktGroup {
@@ -292,8 +317,32 @@ impl KktGroup {
         out[s.primal_row(nl + 1)] = w[0] * w[0] + w[1] * w[1] - p.acc2 - p.sigma * z[s.xi2()];
     }
 
-    /// Dense Jacobian (row-major `rows × len`) into `scratch.jac`.
+    /// The jets of every line at the local inputs `z` into `jets` (one per line).
+    pub(crate) fn line_jets(&self, z: &[f64], p: &KktParams, jets: &mut Vec<LineJet>) {
+        jets.resize(self.shape.lines(), LineJet::default());
+        for (j, jet) in jets.iter_mut().enumerate() {
+            let (_, th, len) = self.theta_values(j, z);
+            line_jet_into(self.kinds[j], &th[..len], &p.line, jet);
+        }
+    }
+
+    /// Dense Jacobian (row-major `rows × len`) into `scratch.jac`, computing the line jets.
+    #[cfg(test)]
     pub(crate) fn jacobian(&self, z: &[f64], p: &KktParams, scratch: &mut GroupScratch) {
+        let mut jets = Vec::new();
+        self.line_jets(z, p, &mut jets);
+        self.jacobian_with(z, p, &jets, scratch);
+    }
+
+    /// Dense Jacobian (row-major `rows × len`) into `scratch.jac`, with the line jets `jets`
+    /// at `z` ([`KktGroup::line_jets`]).
+    pub(crate) fn jacobian_with(
+        &self,
+        z: &[f64],
+        p: &KktParams,
+        jets: &[LineJet],
+        scratch: &mut GroupScratch,
+    ) {
         let s = self.shape;
         let (len, v, nl) = (s.len(), s.v(), s.lines());
         let jac = &mut scratch.jac;
@@ -319,10 +368,9 @@ impl KktGroup {
             at(r, s.lambda(nl), 2.0 * vel[c]);
             at(r, s.lambda(nl + 1), 2.0 * (vel[c] - va[c]));
         }
-        for j in 0..nl {
-            let (idx, th, len) = self.theta_values(j, z);
+        for (j, jet) in jets.iter().enumerate().take(nl) {
+            let (idx, len) = s.theta_indices(j);
             let idx = &idx[..len];
-            let jet = line_gradient(self.kinds[j], &th[..len], &p.line);
             let lj = z[s.lambda(j)];
             let row = s.primal_row(j);
             for (t, &i) in idx.iter().enumerate() {
@@ -358,11 +406,28 @@ impl KktGroup {
         at(ra, s.xi2(), -p.sigma);
     }
 
-    /// Dense Hessian of `Σ_r mu[r]·row_r` (row-major `len × len`, full) into `scratch.hess`.
+    /// Dense Hessian of `Σ_r mu[r]·row_r` (row-major `len × len`, full) into `scratch.hess`,
+    /// computing the line jets.
+    #[cfg(test)]
     pub(crate) fn hessian(&self, z: &[f64], p: &KktParams, mu: &[f64], scratch: &mut GroupScratch) {
+        let mut jets = Vec::new();
+        self.line_jets(z, p, &mut jets);
+        self.hessian_with(z, p, mu, &jets, scratch);
+    }
+
+    /// Dense Hessian of `Σ_r mu[r]·row_r` (row-major `len × len`, full) into `scratch.hess`,
+    /// with the line jets `jets` at `z` ([`KktGroup::line_jets`]).
+    pub(crate) fn hessian_with(
+        &self,
+        z: &[f64],
+        p: &KktParams,
+        mu: &[f64],
+        jets: &[LineJet],
+        scratch: &mut GroupScratch,
+    ) {
         let s = self.shape;
         let (len, v, nl) = (s.len(), s.v(), s.lines());
-        let GroupScratch { hess: h, jet, .. } = scratch;
+        let h = &mut scratch.hess;
         h.clear();
         h.resize(len * len, 0.0);
         let mut sym = |a: usize, b: usize, val: f64| {
@@ -391,10 +456,9 @@ impl KktGroup {
             sym(s.lambda(nl + 1), v + c, 2.0 * m);
             sym(s.lambda(nl + 1), VA + c, -2.0 * m);
         }
-        for j in 0..nl {
-            let (idx, th, len) = self.theta_values(j, z);
+        for (j, jet) in jets.iter().enumerate().take(nl) {
+            let (idx, len) = s.theta_indices(j);
             let idx = &idx[..len];
-            line_jet_into(self.kinds[j], &th[..len], &p.line, jet);
             let lj = z[s.lambda(j)];
             let mr = mu[s.primal_row(j)];
             for (t, &a) in idx.iter().enumerate() {

@@ -46,7 +46,7 @@ use sicnav_weights::{Samples, UpdateConfig, WeightForm};
 
 use crate::config::{HumanModel, MpcConfig};
 use crate::human_lines::LineParams;
-use crate::kkt::{GroupScratch, GroupShape, KktGroup, KktParams, PA, VA};
+use crate::kkt::{CachedJets, GroupScratch, GroupShape, KktGroup, KktParams, PA, VA};
 use crate::rows::{Row, MAX_LOCAL};
 use crate::sample_rows::{NearBlock, SampleBlock, UpdateBlock};
 
@@ -317,6 +317,9 @@ pub struct MpcProblem {
     /// Per block: Hessian slots `(local i, local j, slot)`.
     block_hess: Vec<Vec<(usize, usize, usize)>>,
     scratch: RefCell<GroupScratch>,
+    /// Per group: its line jets at the last point evaluated (shared by the Jacobian and the
+    /// Hessian at one point; rebuilt with the groups).
+    jets: RefCell<Vec<CachedJets>>,
     /// The local inputs of the group or block being evaluated (no allocation per call).
     local_buf: RefCell<Vec<f64>>,
 }
@@ -361,6 +364,7 @@ impl MpcProblem {
             block_jac: Vec::new(),
             block_hess: Vec::new(),
             scratch: RefCell::new(GroupScratch::default()),
+            jets: RefCell::new(Vec::new()),
             local_buf: RefCell::new(Vec::new()),
         };
         p.build_rows();
@@ -556,6 +560,7 @@ impl MpcProblem {
                 groups.push((group, inputs));
             }
         }
+        self.jets = RefCell::new(vec![CachedJets::default(); groups.len()]);
         self.groups = groups;
         self.build_sample_blocks();
     }
@@ -1005,9 +1010,13 @@ impl NlpCallbacks for MpcProblem {
             }
         }
         let mut scratch = self.scratch.borrow_mut();
-        for ((group, inputs), slots) in self.groups.iter().zip(&self.group_jac) {
+        let mut jets = self.jets.borrow_mut();
+        for (((group, inputs), slots), cached) in
+            self.groups.iter().zip(&self.group_jac).zip(jets.iter_mut())
+        {
             self.fill_group_local(inputs, z, &mut zl);
-            group.jacobian(&zl, &self.kkt, &mut scratch);
+            cached.refresh(group, &zl, &self.kkt);
+            group.jacobian_with(&zl, &self.kkt, &cached.jets, &mut scratch);
             let len = group.shape.len();
             for &(r, c, slot) in slots {
                 vals[slot] = scratch.jac[r * len + c];
@@ -1044,13 +1053,21 @@ impl NlpCallbacks for MpcProblem {
         let nr = self.layout.kkt_rows();
         let first = self.rows.len();
         let mut scratch = self.scratch.borrow_mut();
-        for (g, ((group, inputs), slots)) in self.groups.iter().zip(&self.group_hess).enumerate() {
+        let mut jets = self.jets.borrow_mut();
+        for (g, (((group, inputs), slots), cached)) in self
+            .groups
+            .iter()
+            .zip(&self.group_hess)
+            .zip(jets.iter_mut())
+            .enumerate()
+        {
             let mu = &lambda[first + g * nr..first + (g + 1) * nr];
             if mu.iter().all(|&m| m == 0.0) {
                 continue;
             }
             self.fill_group_local(inputs, z, &mut zl);
-            group.hessian(&zl, &self.kkt, mu, &mut scratch);
+            cached.refresh(group, &zl, &self.kkt);
+            group.hessian_with(&zl, &self.kkt, mu, &cached.jets, &mut scratch);
             let len = group.shape.len();
             for &(i, j, slot) in slots {
                 vals[slot] += scratch.hess[i * len + j];
