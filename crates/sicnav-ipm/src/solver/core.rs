@@ -1099,37 +1099,35 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
     fn trace_step_limits(&self, d: &Direction) {
         let tau = self.tau;
         let mut worst: [(f64, String); 2] = [(1.0, String::new()), (1.0, String::new())];
-        let mut note = |w: usize, v: f64, dv: f64, what: String| {
-            let a = fraction_to_boundary(1.0, v, dv, tau);
-            if a < worst[w].0 {
-                worst[w] = (a, format!("{what} v={v:.2e} d={dv:.2e}"));
+        // One bounded entry: its distance to the bound and step, its multiplier and step.
+        let mut note = |name: String, (v, dv): (f64, f64), (z, dz): (f64, f64)| {
+            for (w, (val, dval), label) in
+                [(0, (v, dv), &name), (1, (z, dz), &format!("z[{name}]"))]
+            {
+                let a = fraction_to_boundary(1.0, val, dval, tau);
+                if a < worst[w].0 {
+                    worst[w] = (a, format!("{label} v={val:.2e} d={dval:.2e}"));
+                }
             }
         };
         for j in 0..self.p.n {
             let k = self.p.xkind[j];
             let (dl, du) = self.slacks_x(j);
             if k.has_lower() {
-                note(0, dl, d.x[j], format!("x{j}-l"));
-                note(1, self.it.zl[j], d.zl[j], format!("zl{j}"));
+                note(format!("x{j}-l"), (dl, d.x[j]), (self.it.zl[j], d.zl[j]));
             }
             if k.has_upper() {
-                note(0, du, -d.x[j], format!("u-x{j}"));
-                note(1, self.it.zu[j], d.zu[j], format!("zu{j}"));
+                note(format!("u-x{j}"), (du, -d.x[j]), (self.it.zu[j], d.zu[j]));
             }
         }
-        for i in 0..self.p.m {
-            if !self.is_ineq(i) {
-                continue;
-            }
+        for i in (0..self.p.m).filter(|&i| self.is_ineq(i)) {
             let k = self.p.ckind[i];
             let (dl, du) = self.slacks_s(i);
             if k.has_lower() {
-                note(0, dl, d.s[i], format!("s{i}-l"));
-                note(1, self.it.vl[i], d.vl[i], format!("vl{i}"));
+                note(format!("s{i}-l"), (dl, d.s[i]), (self.it.vl[i], d.vl[i]));
             }
             if k.has_upper() {
-                note(0, du, -d.s[i], format!("u-s{i}"));
-                note(1, self.it.vu[i], d.vu[i], format!("vu{i}"));
+                note(format!("u-s{i}"), (du, -d.s[i]), (self.it.vu[i], d.vu[i]));
             }
         }
         eprintln!(
