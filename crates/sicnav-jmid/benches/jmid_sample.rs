@@ -127,6 +127,10 @@ fn bench(c: &mut Criterion) {
                 .unwrap_or_else(|e| panic!("{e}"))
         })
     });
+    // Packing the weights, which every `sample_velocities` call does once.
+    group.bench_function("pack_weights", |b| {
+        b.iter(|| model.packed_denoiser().unwrap_or_else(|e| panic!("{e}")))
+    });
     group.finish();
 }
 
