@@ -74,6 +74,21 @@ impl Planner for Recorder {
     }
 }
 
+/// The environment variable `name` parsed, if set (a malformed value stops the run).
+fn env<T: std::str::FromStr>(name: &str) -> Option<T> {
+    std::env::var(name).ok().map(|v| {
+        v.parse()
+            .unwrap_or_else(|_| panic!("{name}: cannot parse {v:?}"))
+    })
+}
+
+/// `*field = env(name)` when the variable is set.
+fn set_from_env<T: std::str::FromStr>(field: &mut T, name: &str) {
+    if let Some(v) = env(name) {
+        *field = v;
+    }
+}
+
 fn percentile(v: &mut [f64], q: f64) -> f64 {
     if v.is_empty() {
         return f64::NAN;
@@ -99,53 +114,29 @@ fn main() {
     if std::env::var("VERIFY").is_ok() {
         config.orca.verify = true;
     }
-    if let Ok(p) = std::env::var("PENALTY") {
-        config.orca.penalty_init = p.parse().expect("PENALTY");
-    }
-    if let Ok(p) = std::env::var("CTOL") {
-        config.orca.complementarity_tol = p.parse().expect("CTOL");
-    }
-    if let Ok(p) = std::env::var("SLACK_Z") {
-        config.slack_quadratic = p.parse().expect("SLACK_Z");
-    }
-    if let Ok(p) = std::env::var("SLACK_LIN") {
-        config.slack_linear = p.parse().expect("SLACK_LIN");
-    }
-    if let Ok(p) = std::env::var("GOAL_H") {
-        config.orca.goal_horizon = p.parse().expect("GOAL_H");
-    }
-    if let Ok(p) = std::env::var("HUMAN_VMAX") {
-        config.orca.max_speed = p.parse().expect("HUMAN_VMAX");
-    }
-    if let Ok(p) = std::env::var("TURN_RATE") {
-        config.weights.turn_rate = p.parse().expect("TURN_RATE");
-    }
+    set_from_env(&mut config.orca.penalty_init, "PENALTY");
+    set_from_env(&mut config.orca.complementarity_tol, "CTOL");
+    set_from_env(&mut config.slack_quadratic, "SLACK_Z");
+    set_from_env(&mut config.slack_linear, "SLACK_LIN");
+    set_from_env(&mut config.orca.goal_horizon, "GOAL_H");
+    set_from_env(&mut config.orca.max_speed, "HUMAN_VMAX");
+    set_from_env(&mut config.weights.turn_rate, "TURN_RATE");
     if std::env::var("TRO_COST").is_ok() {
         config = config.with_tro_cost();
     }
-    if let Ok(p) = std::env::var("HORIZON") {
-        config.horizon = p.parse().expect("HORIZON");
-    }
+    set_from_env(&mut config.horizon, "HORIZON");
     if std::env::var_os("OLD_SOLVER").is_some() {
         config.solver = sicnav_mpc::SolverOptions::before_2026_12_22();
     }
-    if let Ok(p) = std::env::var("SOLVER_TOL") {
-        config.solver.tolerance = p.parse().expect("SOLVER_TOL");
-    }
-    if let Ok(p) = std::env::var("WS_PUSH") {
-        config.solver.warm_start_bound_push = p.parse().expect("WS_PUSH");
-    }
-    if let Ok(p) = std::env::var("WS_MU") {
-        config.solver.warm_start_mu = p.parse().expect("WS_MU");
-    }
+    set_from_env(&mut config.solver.tolerance, "SOLVER_TOL");
+    set_from_env(&mut config.solver.warm_start_bound_push, "WS_PUSH");
+    set_from_env(&mut config.solver.warm_start_mu, "WS_MU");
     if let Ok(p) = std::env::var("PAIR_DUALS") {
         config.solver.complementarity_duals = p != "0";
     }
-    if let Ok(p) = std::env::var("MAX_ITER") {
-        config.max_iterations = p.parse().expect("MAX_ITER");
-    }
-    if let Ok(p) = std::env::var("BUDGET_MS") {
-        config.time_budget = std::time::Duration::from_millis(p.parse().expect("BUDGET_MS"));
+    set_from_env(&mut config.max_iterations, "MAX_ITER");
+    if let Some(ms) = env("BUDGET_MS") {
+        config.time_budget = std::time::Duration::from_millis(ms);
     }
     let mut rec = Recorder {
         inner: MpcPlanner::new(name, config).expect("config"),

@@ -139,10 +139,8 @@ fn cached_line_jets_never_go_stale() {
     assert_eq!(j, fresh(&p, &za).0);
     // New data with the walls rotated and moved (the same variables), evaluated at the same
     // point as just before: the cache must not serve the old walls' jets.
-    let (j_before, h_before) = (j.clone(), {
-        p.hessian_values(&za, 1.0, &lambda, &mut h);
-        h.clone()
-    });
+    p.hessian_values(&za, 1.0, &lambda, &mut h);
+    let (j_before, h_before) = (j.clone(), h.clone());
     let mut moved = data;
     for w in moved.walls.iter_mut() {
         w.0 = [0.5 * w.0[0] + 0.1, w.0[1] - 0.3];

@@ -118,12 +118,12 @@ pub(crate) fn line_value(kind: LineKind, th: &[f64], p: &LineParams) -> ([f64; 2
     ([n.x, n.y], line.offset())
 }
 
-/// Normal and the first and second derivatives of the normal and the offset with respect to `θ` (entries past
-/// the arity are zero from [`line_jet`]; [`line_jet_into`] leaves them as they were).
+/// Normal and the first and second derivatives of the normal and the offset with respect to
+/// `θ` (entries past the arity are zero from `line_jet`; [`line_jet_into`] leaves them as they
+/// were). The group Jacobian reads `n`, `dn`, `db`; the group Hessian `dn`, `hn`, `hb`.
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct LineJet {
-    /// The normal (the Hessian needs only the derivatives; the tests compare it).
-    #[cfg_attr(not(test), allow(dead_code))]
+    /// The normal `n`.
     pub(crate) n: [f64; 2],
     pub(crate) dn: [[f64; MAX_THETA]; 2],
     pub(crate) db: [f64; MAX_THETA],
