@@ -152,7 +152,10 @@ pub struct OrcaModel {
     pub max_speed: f64,
     /// Human acceleration limit `a_max` (m/s²).
     pub max_acceleration: f64,
-    /// `orca_ksi_scaling` σ of the relaxations ξ, ξ2.
+    /// `orca_ksi_scaling` σ of the relaxations ξ, ξ2. It scales only the variables `ξ`, which
+    /// the transcription eliminates, so it changes neither the solution nor the iterations;
+    /// it is kept for the QP solvers of the warm start and for reading `ξ` back
+    /// ([`crate::MpcProblem::relaxations`]).
     pub ksi_scaling: f64,
     /// CVG goal horizon: `g = p + horizon·v` (s).
     pub goal_horizon: f64,

@@ -69,12 +69,13 @@ fn sizes_of_the_sicnav_cvg_transcription() {
     let p = MpcProblem::new(&config, corridor_data(4, &mut rng));
     let l = p.layout();
     assert!(l.lower_level);
-    assert_eq!(l.lambdas(), 3 + 2 + 4);
-    // Robot block 2 + 8 + 2 + 3 + 2, then 3 humans × (6 + 9).
-    assert_eq!(p.num_vars(), 4 * (17 + 45));
-    // Robot rows 8 + 2 + 3 + 2, then 3 humans × (2 + 4 + 5 + 2).
-    assert_eq!(p.num_cons(), 4 * (15 + 39));
-    assert_eq!(p.complementarity_pairs().len(), 4 * 3 * (7 + 2));
+    assert_eq!(l.lambdas(), 3 + 2 + 2);
+    // Robot block 2 + 8 + 2 + 3 + 2, then 3 humans × (4 + 7): p, v, λ (ξ, ξ2 and their
+    // multipliers are eliminated).
+    assert_eq!(p.num_vars(), 4 * (17 + 33));
+    // Robot rows 8 + 2 + 3 + 2, then 3 humans × (2 + 2 + 5 + 2).
+    assert_eq!(p.num_cons(), 4 * (15 + 33));
+    assert_eq!(p.complementarity_pairs().len(), 4 * 3 * 7);
 }
 
 /// Along any robot trajectory, the warm start solves every lower level: its KKT rows hold.
@@ -101,6 +102,25 @@ fn warm_start_satisfies_the_kkt_rows() {
         // conflict, see `lower_level_ipm`).
         let check = crate::verify_lower_level(&p, &z);
         assert!(check.max_velocity_error < 1e-5, "{check:?}");
+        // The eliminated relaxations read back from λ are Clarabel's ξ, ξ2 (compared as σξ,
+        // in m/s, where the QP determines them).
+        let kp = *p.kkt_params();
+        for (g, (group, inputs)) in p.groups().iter().enumerate() {
+            let (k, i) = (g / l.humans, g % l.humans);
+            let qp = crate::lower_level::solve_lower_level(group, &p.group_local(inputs, &z), &kp)
+                .expect("Clarabel solves the lower level");
+            let (xi, xi2) = p.relaxations(&z, k, i).expect("in range");
+            let sigma = config.orca.ksi_scaling;
+            assert!(
+                (sigma * (xi - qp.xi)).abs() < 1e-5 && (sigma * (xi2 - qp.xi2)).abs() < 1e-5,
+                "stage {k} human {i}: ({xi}, {xi2}) against Clarabel's ({}, {})",
+                qp.xi,
+                qp.xi2
+            );
+        }
+        assert_eq!(p.relaxations(&z, l.horizon, 0), None);
+        assert_eq!(p.relaxations(&z, 0, l.humans), None);
+        assert_eq!(p.relaxations(&z[1..], 0, 0), None);
     }
 }
 

@@ -2,30 +2,65 @@
 //! (sicnav-controller spec §1.4, `mpc_env_new.py` L1273-1307), as a block of rows with exact
 //! first and second derivatives over a dynamic-size set of local inputs.
 //!
+//! # The relaxations are eliminated
+//! The lower level (spec §1.4) is
+//! `min ‖v − v_pref‖² + 100(σξ)² + 50(σξ2)²` over `(v, ξ, ξ2)` subject to the agent lines
+//! `−n_j·v + b_j − σξ ≤ 0`, the wall lines `−n_j·v + b_j ≤ 0`, `‖v‖² ≤ v_max²`,
+//! `‖v − v_A‖² − (Δt a_max)² − σξ2 ≤ 0` and `−σξ ≤ 0`, `−σξ2 ≤ 0`. Its stationarity in
+//! `ξ` and `ξ2` (divided by `σ`) reads `200σξ = Σ_{agent j} λ_j + λ_ξ` and
+//! `100σξ2 = λ_acc + λ_ξ2`. Because every `λ ≥ 0`, `ξ = 0` would force
+//! `Σ_{agent j} λ_j = 0 = λ_ξ`, and `ξ > 0` forces `λ_ξ = 0` by complementarity: at every KKT
+//! point `λ_ξ = λ_ξ2 = 0`,
+//!
+//! ```text
+//! σξ = Σ_{agent j} λ_j / 200,   σξ2 = λ_acc / 100,
+//! ```
+//!
+//! and `ξ, ξ2 ≥ 0` hold by themselves. The transcription therefore substitutes them: the
+//! KKT points of the lower level are exactly those of the reduced rows below (with the
+//! `(ξ, ξ2, λ_ξ, λ_ξ2)` given by the formulas), which no longer depend on `σ` (the
+//! `orca_ksi_scaling` only scales `ξ`). This drops 4 variables, 2 rows and 2
+//! complementarity pairs per human and stage. [`relaxations`] recovers `(ξ, ξ2)`.
+//!
 //! # Local inputs (see [`GroupShape`])
 //! `[p_A (2), v_A (2) | p_B, v_B of each other human (4 each) | x, y, sinθ, cosθ, v_prev of
-//! the robot (5) | v (2), ξ, ξ2 | λ (n_λ) | p_A' (2) | g_A (2)]`, everything at stage `k`
-//! except the lower-level solution `(v, ξ, ξ2, λ)` and the next position `p_A'`. The goal
+//! the robot (5) | v (2) | λ (n_λ) | p_A' (2) | g_A (2)]`, everything at stage `k`
+//! except the lower-level solution `(v, λ)` and the next position `p_A'`. The goal
 //! `g_A` of the preferred velocity `v_pref = sat((g_A − p_A)/Δt)` is a constant for CVG and a
 //! variable of the weight update for the sample-based models (§1.8).
 //!
 //! # Rows
 //! 0–1. dynamics `p_A' − p_A − Δt v = 0`;
 //! 2–3. stationarity in `v`: `2(v − v_pref(g_A − p_A)) − Σ_j λ_j n_j + 2λ_vmax v + 2λ_acc (v − v_A) = 0`;
-//! 4.   stationarity in ξ (divided by σ): `200σξ − Σ_{agent j} λ_j − λ_ξ = 0`;
-//! 5.   stationarity in ξ2 (divided by σ): `100σξ2 − λ_acc − λ_ξ2 = 0`;
-//! 6+j. primal line rows `−n_j·v + b_j − σξ ≤ 0` (agents; walls without `σξ`);
-//! then `‖v‖² − v_max² ≤ 0` and `‖v − v_A‖² − (Δt a_max)² − σξ2 ≤ 0`.
+//! 4+j. primal line rows `−n_j·v + b_j − Σ_{agent a} λ_a / 200 ≤ 0` (agents; walls without
+//!      the relaxation);
+//! then `‖v‖² − v_max² ≤ 0` and `‖v − v_A‖² − (Δt a_max)² − λ_acc / 100 ≤ 0`.
 //!
-//! The multipliers are `λ = [agent lines (other humans, robot), wall lines, vmax, acc, ξ, ξ2]`
-//! (`n_λ = H + W + 4`), all `≥ 0`; `ξ, ξ2 ≥ 0`. Complementarity `λ_j ⊥ g_j` is left to the
-//! solver (pairs).
+//! The multipliers are `λ = [agent lines (other humans, robot), wall lines, vmax, acc]`
+//! (`n_λ = H + W + 2`), all `≥ 0`. Complementarity `λ_j ⊥ g_j` is left to the solver
+//! (pairs).
 
 use std::collections::BTreeSet;
 
 use crate::human_lines::{
     line_jet_into, line_value, pref_velocity_jet, LineJet, LineKind, LineParams, MAX_THETA,
 };
+
+/// Weight of `(σξ)²` in the lower-level cost (spec §1.4).
+pub(crate) const XI_WEIGHT: f64 = 100.0;
+/// Weight of `(σξ2)²` in the lower-level cost (spec §1.4).
+pub(crate) const XI2_WEIGHT: f64 = 50.0;
+
+/// The lower level's relaxations `(ξ, ξ2)` of the multipliers `λ` of the transcription (in
+/// [`GroupShape::lambda`] order) with `orca_ksi_scaling` `σ`: `σξ = Σ_{agent j} λ_j / 200`,
+/// `σξ2 = λ_acc / 100` (module docs).
+pub(crate) fn relaxations(shape: GroupShape, lambda: &[f64], sigma: f64) -> (f64, f64) {
+    let agent: f64 = lambda[..shape.agent_lines()].iter().sum();
+    (
+        agent / (2.0 * XI_WEIGHT * sigma),
+        lambda[shape.lines() + 1] / (2.0 * XI2_WEIGHT * sigma),
+    )
+}
 
 /// Index arithmetic of one group (human `i`, stage `k`) with `H` humans and `W` walls.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -48,8 +83,13 @@ impl GroupShape {
     pub(crate) fn agent_lines(&self) -> usize {
         self.humans
     }
-    /// Multipliers `n_λ`.
+    /// Multipliers `n_λ` of the transcription (lines, vmax, acc).
     pub(crate) fn lambdas(&self) -> usize {
+        self.lines() + 2
+    }
+    /// Multipliers of the lower-level QP itself: the transcription's, then those of
+    /// `ξ ≥ 0` and `ξ2 ≥ 0` (zero at every KKT point; module docs).
+    pub(crate) fn qp_lambdas(&self) -> usize {
         self.lines() + 4
     }
     /// Local index of the other human in slot `s` (`0..H−1`).
@@ -64,15 +104,9 @@ impl GroupShape {
     pub(crate) fn v(&self) -> usize {
         self.robot() + 5
     }
-    pub(crate) fn xi(&self) -> usize {
-        self.v() + 2
-    }
-    pub(crate) fn xi2(&self) -> usize {
-        self.v() + 3
-    }
     /// Local index of `λ_j`.
     pub(crate) fn lambda(&self, j: usize) -> usize {
-        self.v() + 4 + j
+        self.v() + 2 + j
     }
     /// Local index of `p_A'`.
     pub(crate) fn p_next(&self) -> usize {
@@ -88,15 +122,15 @@ impl GroupShape {
     }
     /// Rows of the group.
     pub(crate) fn rows(&self) -> usize {
-        6 + self.lines() + 2
+        4 + self.lambdas()
     }
-    /// Row of the primal constraint of `λ_j` (`j < lines + 2`).
+    /// Row of the primal constraint of `λ_j` (`j < n_λ`).
     pub(crate) fn primal_row(&self, j: usize) -> usize {
-        6 + j
+        4 + j
     }
-    /// Variables of a human per stage: `p (2), v (2), ξ, ξ2, λ`.
+    /// Variables of a human per stage: `p (2), v (2), λ`.
     pub(crate) fn vars_per_human(&self) -> usize {
-        6 + self.lambdas()
+        4 + self.lambdas()
     }
     /// Local indices `θ` of line `j` (see [`crate::human_lines`]).
     pub(crate) fn theta(&self, j: usize) -> Vec<usize> {
@@ -210,7 +244,7 @@ impl KktGroup {
     }
 
     /// The ORCA line of line `j` at the local inputs `z`: normal `n` and offset `b` of the
-    /// half-plane `n·v ≥ b` (relaxed by `σξ` where [`LineKind::is_agent`]).
+    /// half-plane `n·v ≥ b` (relaxed by `σξ` where [`LineKind::is_agent`]; module docs).
     pub(crate) fn line_at(&self, j: usize, z: &[f64], p: &KktParams) -> ([f64; 2], f64) {
         let (_, th, len) = self.theta_values(j, z);
         line_value(self.kinds[j], &th[..len], &p.line)
@@ -226,21 +260,16 @@ impl KktGroup {
         stat.extend([s.goal(), s.goal() + 1]);
         out.push(stat.clone());
         out.push(stat);
-        let mut xi = vec![s.xi()];
-        xi.extend((0..s.agent_lines()).map(|j| s.lambda(j)));
-        xi.push(s.lambda(nl + 2));
-        out.push(xi);
-        out.push(vec![s.xi2(), s.lambda(nl + 1), s.lambda(nl + 3)]);
         for j in 0..nl {
             let mut r = s.theta(j);
             r.extend([v, v + 1]);
             if self.kinds[j].is_agent() {
-                r.push(s.xi());
+                r.extend((0..s.agent_lines()).map(|a| s.lambda(a)));
             }
             out.push(r);
         }
         out.push(vec![v, v + 1]);
-        out.push(vec![v, v + 1, VA, VA + 1, s.xi2()]);
+        out.push(vec![v, v + 1, VA, VA + 1, s.lambda(nl + 1)]);
         out
     }
 
@@ -290,11 +319,12 @@ impl KktGroup {
         let (vp, _, _) = pref_velocity_jet([z[PA], z[PA + 1]], self.goal(z), p.dt, p.v_max);
         let (lvm, lacc) = (z[s.lambda(nl)], z[s.lambda(nl + 1)]);
         let mut stat = [0.0; 2];
+        let agent_sum: f64 = (0..s.agent_lines()).map(|j| z[s.lambda(j)]).sum();
+        let agent_relax = agent_sum / (2.0 * XI_WEIGHT);
         for c in 0..2 {
             stat[c] = 2.0 * (vel[c] - vp[c]) + 2.0 * lvm * vel[c] + 2.0 * lacc * (vel[c] - va[c]);
             out[c] = z[s.p_next() + c] - z[PA + c] - p.dt * vel[c];
         }
-        let mut agent_sum = 0.0;
         for j in 0..nl {
             let (_, th, len) = self.theta_values(j, z);
             let (n, b) = line_value(self.kinds[j], &th[..len], &p.line);
@@ -303,18 +333,15 @@ impl KktGroup {
             stat[1] -= lj * n[1];
             let mut g = -n[0] * vel[0] - n[1] * vel[1] + b;
             if self.kinds[j].is_agent() {
-                g -= p.sigma * z[s.xi()];
-                agent_sum += lj;
+                g -= agent_relax;
             }
             out[s.primal_row(j)] = g;
         }
         out[2] = stat[0];
         out[3] = stat[1];
-        out[4] = 200.0 * p.sigma * z[s.xi()] - agent_sum - z[s.lambda(nl + 2)];
-        out[5] = 100.0 * p.sigma * z[s.xi2()] - lacc - z[s.lambda(nl + 3)];
         out[s.primal_row(nl)] = vel[0] * vel[0] + vel[1] * vel[1] - p.v_max * p.v_max;
         let w = [vel[0] - va[0], vel[1] - va[1]];
-        out[s.primal_row(nl + 1)] = w[0] * w[0] + w[1] * w[1] - p.acc2 - p.sigma * z[s.xi2()];
+        out[s.primal_row(nl + 1)] = w[0] * w[0] + w[1] * w[1] - p.acc2 - lacc / (2.0 * XI2_WEIGHT);
     }
 
     /// The jets of every line at the local inputs `z` into `jets` (one per line).
@@ -387,15 +414,11 @@ impl KktGroup {
             at(row, v, -jet.n[0]);
             at(row, v + 1, -jet.n[1]);
             if self.kinds[j].is_agent() {
-                at(row, s.xi(), -p.sigma);
-                at(4, s.lambda(j), -1.0);
+                for a in 0..s.agent_lines() {
+                    at(row, s.lambda(a), -1.0 / (2.0 * XI_WEIGHT));
+                }
             }
         }
-        at(4, s.xi(), 200.0 * p.sigma);
-        at(4, s.lambda(nl + 2), -1.0);
-        at(5, s.xi2(), 100.0 * p.sigma);
-        at(5, s.lambda(nl + 1), -1.0);
-        at(5, s.lambda(nl + 3), -1.0);
         let (rv, ra) = (s.primal_row(nl), s.primal_row(nl + 1));
         for c in 0..2 {
             at(rv, v + c, 2.0 * vel[c]);
@@ -403,7 +426,7 @@ impl KktGroup {
             at(ra, v + c, 2.0 * w);
             at(ra, VA + c, -2.0 * w);
         }
-        at(ra, s.xi2(), -p.sigma);
+        at(ra, s.lambda(nl + 1), -1.0 / (2.0 * XI2_WEIGHT));
     }
 
     /// Dense Hessian of `Σ_r mu[r]·row_r` (row-major `len × len`, full) into `scratch.hess`,

@@ -112,7 +112,7 @@ pub(crate) fn solve_lower_level(
     .ok()??;
     let v = [x[0], x[1]];
     let (xi, xi2) = (x[2].max(0.0), x[3].max(0.0));
-    let mut lambda = vec![0.0; s.lambdas()];
+    let mut lambda = vec![0.0; s.qp_lambdas()];
     for (j, l) in lambda.iter_mut().enumerate().take(nl) {
         *l = zd[j].max(0.0);
     }

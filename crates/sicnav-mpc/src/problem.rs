@@ -16,8 +16,8 @@
 //! With constant-velocity humans `h_{j,k+1}` is data; with the ORCA-KKT model it is the
 //! variable `p_{j,k+1}`. After the rows of all stages come, for the ORCA-KKT model, the rows of
 //! each human's lower-level KKT conditions per stage ([`crate::kkt`]), stage-major, and the
-//! complementarity pairs `λ_j ⊥ g_j`, `λ_ξ ⊥ ξ`, `λ_ξ2 ⊥ ξ2`
-//! ([`Nlp::complementarity_pairs`]).
+//! complementarity pairs `λ_j ⊥ g_j` ([`Nlp::complementarity_pairs`]); the relaxations
+//! `ξ, ξ2` and their multipliers are eliminated ([`MpcProblem::relaxations`]).
 //!
 //! # Sample-based goals (SICNav-JMID / iMID, §1.8, §4.2)
 //! With prediction samples ([`MpcData::samples`]) the goals of stages `k ≥ 1` are variables:
@@ -210,14 +210,14 @@ impl Layout {
             + self.horizon.saturating_sub(1) * self.update_vars()
             + self.near_rows()
     }
-    /// Index of the first variable of human `i` at stage `k`: `p_{i,k+1}`, then `v_i`, `ξ`,
-    /// `ξ2`, `λ`.
+    /// Index of the first variable of human `i` at stage `k`: `p_{i,k+1}`, then `v_i`, `λ`
+    /// (the relaxations `ξ, ξ2` are functions of `λ`: [`MpcProblem::relaxations`]).
     pub fn human(&self, k: usize, i: usize) -> usize {
         k * self.block() + self.robot_block() + i * self.human_vars()
     }
     /// Index of `λ_j` of human `i` at stage `k`.
     pub fn lambda(&self, k: usize, i: usize, j: usize) -> usize {
-        self.human(k, i) + 6 + j
+        self.human(k, i) + 4 + j
     }
     /// First row of the lower level of human `i` at stage `k`.
     pub fn kkt_row(&self, k: usize, i: usize) -> usize {
@@ -551,7 +551,7 @@ impl MpcProblem {
                     inputs[shape.robot() + c] = self.state_slot(k, comp);
                 }
                 let base = l.human(k, i);
-                for c in 0..4 + shape.lambdas() {
+                for c in 0..2 + shape.lambdas() {
                     inputs[shape.v() + c] = Slot::Var(base + 2 + c);
                 }
                 inputs[shape.p_next()] = Slot::Var(base);
@@ -880,8 +880,25 @@ impl MpcProblem {
         worst
     }
 
+    /// The lower-level relaxations `(ξ, ξ2)` of human `i` at stage `k` in the solution `z`
+    /// (spec §1.4). The transcription eliminates them ([`crate::kkt`]'s docs):
+    /// `σξ = Σ_{agent j} λ_j / 200` and `σξ2 = λ_acc / 100`, with `σ` the
+    /// `orca_ksi_scaling`. `None` without the lower level or for `k`, `i` out of range.
+    pub fn relaxations(&self, z: &[f64], k: usize, i: usize) -> Option<(f64, f64)> {
+        let l = self.layout;
+        if !l.lower_level || k >= l.horizon || i >= l.humans || z.len() != l.num_vars() {
+            return None;
+        }
+        let first = l.lambda(k, i, 0);
+        Some(crate::kkt::relaxations(
+            l.shape(),
+            &z[first..first + l.lambdas()],
+            self.kkt.sigma,
+        ))
+    }
+
     /// Largest `|a·b|` over the complementarity pairs at `z` (0 without the lower level):
-    /// `λ_j·(−g_j)` and `λ_ξ·ξ`, `λ_ξ2·ξ2`.
+    /// `λ_j·(−g_j)`.
     pub fn complementarity_products(&self, z: &[f64]) -> f64 {
         let pairs = self.complementarity_pairs();
         if pairs.is_empty() {
@@ -1105,8 +1122,8 @@ impl Nlp for MpcProblem {
             if l.lower_level {
                 for i in 0..l.humans {
                     let h = l.human(k, i);
-                    // ξ, ξ2, λ ≥ 0.
-                    for v in &mut lower[h + 4..h + 6 + l.lambdas()] {
+                    // λ ≥ 0.
+                    for v in &mut lower[h + 4..h + 4 + l.lambdas()] {
                         *v = 0.0;
                     }
                     if l.near {
@@ -1149,21 +1166,14 @@ impl Nlp for MpcProblem {
             return Vec::new();
         }
         let shape = l.shape();
-        let mut pairs = Vec::with_capacity(l.horizon * l.humans * (shape.lines() + 4));
+        let mut pairs = Vec::with_capacity(l.horizon * l.humans * shape.lambdas());
         for k in 0..l.horizon {
             for i in 0..l.humans {
                 let first = l.kkt_row(k, i);
-                for j in 0..shape.lines() + 2 {
+                for j in 0..shape.lambdas() {
                     pairs.push(ComplementarityPair {
                         a: ComplementaritySide::Variable(l.lambda(k, i, j)),
                         b: ComplementaritySide::Constraint(first + shape.primal_row(j)),
-                    });
-                }
-                let h = l.human(k, i);
-                for (j, var) in [(shape.lines() + 2, h + 4), (shape.lines() + 3, h + 5)] {
-                    pairs.push(ComplementarityPair {
-                        a: ComplementaritySide::Variable(l.lambda(k, i, j)),
-                        b: ComplementaritySide::Variable(var),
                     });
                 }
             }

@@ -332,13 +332,13 @@ fn sizes_of_the_sample_transcriptions() {
         };
         let p = MpcProblem::new(&config, data(&config, form, &mut rng));
         let l = p.layout();
-        let cvg = 4 * (17 + 45);
+        let cvg = 4 * (17 + 33);
         let extra = 3 * (sets * (S + 1) + 2 * H) + 4 * H;
         assert_eq!(p.num_vars(), cvg + extra);
-        assert_eq!(p.num_cons(), 4 * (15 + 39) + extra);
+        assert_eq!(p.num_cons(), 4 * (15 + 33) + extra);
         assert_eq!(l.weight_sets(), sets);
         let (jr, jc) = p.jacobian_structure();
         assert!(jr.iter().all(|&r| r < p.num_cons()) && jc.iter().all(|&c| c < p.num_vars()));
-        assert_eq!(p.complementarity_pairs().len(), 4 * 3 * (7 + 2));
+        assert_eq!(p.complementarity_pairs().len(), 4 * 3 * 7);
     }
 }

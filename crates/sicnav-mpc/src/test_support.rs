@@ -36,7 +36,7 @@ pub(crate) fn random_point(p: &MpcProblem, rng: &mut Rng) -> Vec<f64> {
             z[h + 1] = rng.uniform(-2.5, 2.5);
             z[h + 2] = rng.uniform(-1.0, 1.0);
             z[h + 3] = rng.uniform(-1.0, 1.0);
-            for v in &mut z[h + 4..h + 6 + l.lambdas()] {
+            for v in &mut z[h + 4..h + 4 + l.lambdas()] {
                 *v = rng.uniform(0.05, 1.0);
             }
         }

@@ -43,7 +43,7 @@ pub(crate) fn roll_out_humans(problem: &MpcProblem, z: &mut [f64]) -> usize {
                     v: [vx * f, vy * f],
                     xi: 0.0,
                     xi2: 0.0,
-                    lambda: vec![0.0; l.lambdas()],
+                    lambda: vec![0.0; l.shape().qp_lambdas()],
                 }
             });
         let h = l.human(k, i);
@@ -51,9 +51,8 @@ pub(crate) fn roll_out_humans(problem: &MpcProblem, z: &mut [f64]) -> usize {
         z[h + 1] = zl[PA + 1] + p.dt * sol.v[1];
         z[h + 2] = sol.v[0];
         z[h + 3] = sol.v[1];
-        z[h + 4] = sol.xi;
-        z[h + 5] = sol.xi2;
-        z[h + 6..h + 6 + l.lambdas()].copy_from_slice(&sol.lambda);
+        // The QP's (ξ, ξ2, λ_ξ, λ_ξ2) are eliminated from the transcription (crate::kkt).
+        z[h + 4..h + 4 + l.lambdas()].copy_from_slice(&sol.lambda[..l.lambdas()]);
     }
     problem.fill_near_slacks(z);
     failed
