@@ -882,3 +882,74 @@ fn pair_duals_leave_pairs_that_do_not_hold_or_are_degenerate_alone() {
         assert_eq!(off.info.iterations, on.info.iterations, "{x0:?}");
     }
 }
+
+/// The stall exit stops once the best iterate is within `stall_tol` and `stall_iter`
+/// iterations have not improved it, and returns that best iterate: the same point as a run
+/// stopped by the iteration limit at the best iterate's iteration (which returns the best
+/// iterate too). Off (`stall_iter = 0`) the run is bitwise the default one.
+#[test]
+fn stall_exit_returns_the_best_iterate() {
+    // With x ≥ 0 its optimality error does not fall at every iteration.
+    let toy = || {
+        let mut t = Toy::new(&[1.0, 2.0, -1.0])
+            .row(&[(0, 1.0), (1, 1.0)], f64::NEG_INFINITY, 1.0)
+            .row(&[(1, 1.0), (2, -1.0)], 0.5, 4.0);
+        t.lower = vec![0.0; 3];
+        t
+    };
+    let full = solve(toy(), Settings::default());
+    assert_eq!(full.status(), Status::Solved);
+    let off = solve(
+        toy(),
+        Settings {
+            stall_iter: 0,
+            stall_tol: 1e10,
+            ..Settings::default()
+        },
+    );
+    assert_eq!(off.x, full.x);
+    assert_eq!(off.info.iterations, full.info.iterations);
+    // Any iterate counts as within tolerance: the first iteration that does not improve
+    // on the best so far ends the solve.
+    let stalled = solve(
+        toy(),
+        Settings {
+            stall_iter: 1,
+            stall_tol: 1e10,
+            ..Settings::default()
+        },
+    );
+    assert_eq!(stalled.status(), Status::SolvedToAcceptableLevel);
+    assert!(
+        stalled.info.iterations < full.info.iterations,
+        "stalled after {} of {} iterations",
+        stalled.info.iterations,
+        full.info.iterations
+    );
+    let limited = solve(
+        toy(),
+        Settings {
+            max_iter: stalled.info.iterations - 1,
+            ..Settings::default()
+        },
+    );
+    assert_eq!(limited.status(), Status::MaxIterations);
+    assert_eq!(stalled.x, limited.x);
+    assert!(stalled.x != full.x);
+    // Below the tolerance the exit never applies.
+    let tight = solve(
+        toy(),
+        Settings {
+            stall_iter: 1,
+            stall_tol: 1e-300,
+            ..Settings::default()
+        },
+    );
+    assert_eq!(tight.x, full.x);
+    assert!(Settings {
+        stall_tol: 0.0,
+        ..Settings::default()
+    }
+    .validate()
+    .is_err());
+}

@@ -207,6 +207,7 @@ impl Default for OrcaModel {
 /// How each MPC solve is started and when it stops (sicnav-ipm settings the planner sets;
 /// the reference acados stops at 1e-3 on every residual, §1.9).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct SolverOptions {
     /// Interior-point tolerance on the scaled KKT error (the violation and complementarity
     /// tolerances are 1e-4; a solve also ends after three iterations at the acceptable
@@ -222,6 +223,12 @@ pub struct SolverOptions {
     /// solved, so every pair holds there, and without them the penalty `π = 100` makes a
     /// dual infeasibility of about `π·max(λ, g)` that costs the first iterations.
     pub complementarity_duals: bool,
+    /// Stall exit ([`sicnav_ipm::Settings::stall_iter`]): stop and return the best iterate
+    /// once it is within [`SolverOptions::stall_tolerance`] and this many iterations have
+    /// not improved it (0: off).
+    pub stall_iterations: usize,
+    /// The optimality error of the stall exit (the reference acados' tolerance 1e-3, §1.9).
+    pub stall_tolerance: f64,
 }
 
 impl Default for SolverOptions {
@@ -233,6 +240,8 @@ impl Default for SolverOptions {
             warm_start_mu: 1e-2,
             warm_start_bound_push: 1e-2,
             complementarity_duals: true,
+            stall_iterations: 3,
+            stall_tolerance: 1e-3,
         }
     }
 }
@@ -246,6 +255,8 @@ impl SolverOptions {
             warm_start_mu: 1e-2,
             warm_start_bound_push: 1e-3,
             complementarity_duals: false,
+            stall_iterations: 0,
+            stall_tolerance: 1e-3,
         }
     }
 }
@@ -442,13 +453,13 @@ impl MpcConfig {
             return bad("max_iterations must be positive");
         }
         let so = &self.solver;
-        let positive_ok = [so.tolerance, so.warm_start_mu]
+        let positive_ok = [so.tolerance, so.warm_start_mu, so.stall_tolerance]
             .iter()
             .all(|v| *v > 0.0 && v.is_finite());
         let push_ok = so.warm_start_bound_push > 0.0 && so.warm_start_bound_push < 0.5;
         if !(positive_ok && push_ok) {
             return bad(
-                "solver tolerance and warm-start mu must be positive, bound push in (0, 0.5)",
+                "solver tolerance, warm-start mu and stall tolerance must be positive, bound push in (0, 0.5)",
             );
         }
         let m = &self.orca;

@@ -501,6 +501,8 @@ impl MpcPlanner {
             tol: self.config.solver.tolerance,
             acceptable_tol: 1e-4,
             acceptable_iter: 3,
+            stall_iter: self.config.solver.stall_iterations,
+            stall_tol: self.config.solver.stall_tolerance,
             max_iter: self.config.max_iterations,
             time_limit: Some(std::time::Duration::from_secs_f64(remaining.max(0.0))),
             linear_solver: LinearSolver::Auto,

@@ -133,6 +133,10 @@ pub(crate) struct Algorithm<'p, 'a, 'k> {
     deadline: Option<Instant>,
     record: bool,
     acceptable_count: usize,
+    /// Iteration count when `best` last improved.
+    best_at: usize,
+    /// Whether `finish` returns `best` (a stall exit).
+    return_best: bool,
     best: Option<(f64, f64, Iterate)>,
     soc_count: usize,
     tiny_steps: usize,
@@ -190,6 +194,8 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
             deadline,
             record,
             acceptable_count: 0,
+            best_at: 0,
+            return_best: false,
             best: None,
             soc_count: 0,
             tiny_steps: 0,
@@ -658,6 +664,10 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
             } else {
                 self.acceptable_count = 0;
             }
+            if self.stalled() {
+                self.return_best = true;
+                break Status::SolvedToAcceptableLevel;
+            }
             if self.out.iterations >= self.settings.max_iter {
                 break Status::MaxIterations;
             }
@@ -704,6 +714,7 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
             }
         };
         if better {
+            self.best_at = self.out.iterations;
             match &mut self.best {
                 Some((bt, be, it)) => {
                     (*bt, *be) = (th, e0);
@@ -714,10 +725,22 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
         }
     }
 
+    /// The stall exit of [`Settings::stall_iter`].
+    fn stalled(&self) -> bool {
+        let s = &self.settings;
+        s.stall_iter > 0
+            && self.out.iterations >= self.best_at + s.stall_iter
+            && self
+                .best
+                .as_ref()
+                .is_some_and(|(th, e, _)| *th <= s.constr_viol_tol && *e <= s.stall_tol)
+    }
+
     fn finish(mut self, status: Status) -> Outcome {
-        let use_best = matches!(
-            status,
-            Status::MaxIterations
+        let use_best = self.return_best
+            || matches!(
+                status,
+                Status::MaxIterations
                 | Status::MaxTime
                 | Status::RestorationFailed
                 | Status::StepTooSmall
@@ -725,7 +748,7 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
                 // A non-finite value after a step (not at the start, where there is no best
                 // iterate yet): return the last point where everything was finite.
                 | Status::InvalidNumber
-        );
+            );
         let mut moved = false;
         if use_best {
             if let Some((_, _, it)) = self.best.take() {

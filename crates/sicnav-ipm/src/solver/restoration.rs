@@ -222,6 +222,7 @@ pub(crate) fn restore(
     inner.verbose = settings.verbose;
     inner.mpcc_max_outer = 0;
     inner.acceptable_iter = 0;
+    inner.stall_iter = 0;
     inner.barrier = super::settings::BarrierStrategy::Monotone;
     inner.max_iter = max_iter.clamp(1, 500);
     let mut fail = Restored {

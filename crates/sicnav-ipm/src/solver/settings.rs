@@ -59,6 +59,15 @@ pub struct Settings {
     pub acceptable_tol: f64,
     /// Consecutive acceptable iterates needed (0 disables the acceptable test).
     pub acceptable_iter: usize,
+    /// Stall exit: once the best iterate so far is feasible (`constr_viol_tol`) with an
+    /// overall optimality error `E_0 ≤ stall_tol`, and `stall_iter` further iterations have
+    /// not improved it, the solve stops and returns that best iterate with
+    /// [`Status::SolvedToAcceptableLevel`](crate::solver::Status::SolvedToAcceptableLevel).
+    /// For iterations that reach a tolerance the application accepts and then wander off
+    /// (ill-conditioned or degenerate KKT systems). 0 (the default) disables it.
+    pub stall_iter: usize,
+    /// The optimality error below which [`Settings::stall_iter`] applies (`≥ tol`).
+    pub stall_tol: f64,
     /// Iteration limit.
     pub max_iter: usize,
     /// Wall-clock deadline per solve; the best iterate found is returned with
@@ -138,6 +147,8 @@ impl Default for Settings {
             compl_inf_tol: 1e-4,
             acceptable_tol: 1e-6,
             acceptable_iter: 15,
+            stall_iter: 0,
+            stall_tol: 1e-6,
             max_iter: 3000,
             time_limit: None,
             mu_init: 0.1,
@@ -185,12 +196,13 @@ impl Settings {
     /// # Errors
     /// The first field out of range.
     pub fn validate(&self) -> Result<(), SettingsError> {
-        let positive: [(&'static str, f64); 9] = [
+        let positive: [(&'static str, f64); 10] = [
             ("tol", self.tol),
             ("constr_viol_tol", self.constr_viol_tol),
             ("dual_inf_tol", self.dual_inf_tol),
             ("compl_inf_tol", self.compl_inf_tol),
             ("acceptable_tol", self.acceptable_tol),
+            ("stall_tol", self.stall_tol),
             ("mu_init", self.mu_init),
             ("bound_push", self.bound_push),
             ("bound_mult_init", self.bound_mult_init),
@@ -271,7 +283,7 @@ macro_rules! setters {
 
 setters!(
     tol: f64, constr_viol_tol: f64, dual_inf_tol: f64, compl_inf_tol: f64, acceptable_tol: f64,
-    acceptable_iter: usize, max_iter: usize, time_limit: Option<Duration>, mu_init: f64,
+    acceptable_iter: usize, stall_iter: usize, stall_tol: f64, max_iter: usize, time_limit: Option<Duration>, mu_init: f64,
     barrier: BarrierStrategy, tau_min: f64, bound_relax_factor: f64,
     nlp_scaling_max_gradient: f64, bound_push: f64, bound_mult_init: f64,
     constr_mult_init_max: f64, least_squares_init_duals: bool, max_soc: usize,
