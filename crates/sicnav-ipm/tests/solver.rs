@@ -899,26 +899,17 @@ fn stall_exit_returns_the_best_iterate() {
     };
     let full = solve(toy(), Settings::default());
     assert_eq!(full.status(), Status::Solved);
-    let off = solve(
-        toy(),
-        Settings {
-            stall_iter: 0,
-            stall_tol: 1e10,
-            ..Settings::default()
-        },
-    );
+    let with_stall = |stall_iter: usize, stall_tol: f64| Settings {
+        stall_iter,
+        stall_tol,
+        ..Settings::default()
+    };
+    let off = solve(toy(), with_stall(0, 1e10));
     assert_eq!(off.x, full.x);
     assert_eq!(off.info.iterations, full.info.iterations);
     // Any iterate counts as within tolerance: the first iteration that does not improve
     // on the best so far ends the solve.
-    let stalled = solve(
-        toy(),
-        Settings {
-            stall_iter: 1,
-            stall_tol: 1e10,
-            ..Settings::default()
-        },
-    );
+    let stalled = solve(toy(), with_stall(1, 1e10));
     assert_eq!(stalled.status(), Status::SolvedToAcceptableLevel);
     assert!(
         stalled.info.iterations < full.info.iterations,
@@ -937,19 +928,7 @@ fn stall_exit_returns_the_best_iterate() {
     assert_eq!(stalled.x, limited.x);
     assert!(stalled.x != full.x);
     // Below the tolerance the exit never applies.
-    let tight = solve(
-        toy(),
-        Settings {
-            stall_iter: 1,
-            stall_tol: 1e-300,
-            ..Settings::default()
-        },
-    );
+    let tight = solve(toy(), with_stall(1, 1e-300));
     assert_eq!(tight.x, full.x);
-    assert!(Settings {
-        stall_tol: 0.0,
-        ..Settings::default()
-    }
-    .validate()
-    .is_err());
+    assert!(with_stall(1, 0.0).validate().is_err());
 }

@@ -164,6 +164,8 @@ impl GroupShape {
 pub(crate) struct KktParams {
     pub(crate) line: LineParams,
     pub(crate) dt: f64,
+    /// `orca_ksi_scaling` σ: the rows do not depend on it (module docs); the warm start's
+    /// QP solvers and [`relaxations`] convert `σξ` back to `ξ` with it.
     pub(crate) sigma: f64,
     pub(crate) v_max: f64,
     /// `(Δt a_max)²`.
