@@ -66,7 +66,8 @@ pub struct Settings {
     /// For iterations that reach a tolerance the application accepts and then wander off
     /// (ill-conditioned or degenerate KKT systems). 0 (the default) disables it.
     pub stall_iter: usize,
-    /// The optimality error below which [`Settings::stall_iter`] applies (`≥ tol`).
+    /// The optimality error below which [`Settings::stall_iter`] applies (positive; only
+    /// values above `tol` have an effect, since a run below `tol` has already stopped).
     pub stall_tol: f64,
     /// Iteration limit.
     pub max_iter: usize,
