@@ -50,6 +50,11 @@ use crate::human_lines::{
 pub(crate) const XI_WEIGHT: f64 = 100.0;
 /// Weight of `(σξ2)²` in the lower-level cost (spec §1.4).
 pub(crate) const XI2_WEIGHT: f64 = 50.0;
+/// The agent-line multipliers per unit of relaxation: `σξ = Σ_agent λ_j / AGENT_LAMBDA_PER_RELAX`
+/// (the stationarity in ξ, divided by σ).
+const AGENT_LAMBDA_PER_RELAX: f64 = 2.0 * XI_WEIGHT;
+/// The acceleration multiplier per unit of relaxation: `σξ2 = λ_acc / ACC_LAMBDA_PER_RELAX`.
+const ACC_LAMBDA_PER_RELAX: f64 = 2.0 * XI2_WEIGHT;
 
 /// The lower level's relaxations `(ξ, ξ2)` of the multipliers `λ` of the transcription (in
 /// [`GroupShape::lambda`] order) with `orca_ksi_scaling` `σ`: `σξ = Σ_{agent j} λ_j / 200`,
@@ -57,8 +62,8 @@ pub(crate) const XI2_WEIGHT: f64 = 50.0;
 pub(crate) fn relaxations(shape: GroupShape, lambda: &[f64], sigma: f64) -> (f64, f64) {
     let agent: f64 = lambda[..shape.agent_lines()].iter().sum();
     (
-        agent / (2.0 * XI_WEIGHT * sigma),
-        lambda[shape.lines() + 1] / (2.0 * XI2_WEIGHT * sigma),
+        agent / (AGENT_LAMBDA_PER_RELAX * sigma),
+        lambda[shape.lines() + 1] / (ACC_LAMBDA_PER_RELAX * sigma),
     )
 }
 
@@ -322,7 +327,7 @@ impl KktGroup {
         let (lvm, lacc) = (z[s.lambda(nl)], z[s.lambda(nl + 1)]);
         let mut stat = [0.0; 2];
         let agent_sum: f64 = (0..s.agent_lines()).map(|j| z[s.lambda(j)]).sum();
-        let agent_relax = agent_sum / (2.0 * XI_WEIGHT);
+        let agent_relax = agent_sum / AGENT_LAMBDA_PER_RELAX;
         for c in 0..2 {
             stat[c] = 2.0 * (vel[c] - vp[c]) + 2.0 * lvm * vel[c] + 2.0 * lacc * (vel[c] - va[c]);
             out[c] = z[s.p_next() + c] - z[PA + c] - p.dt * vel[c];
@@ -343,7 +348,8 @@ impl KktGroup {
         out[3] = stat[1];
         out[s.primal_row(nl)] = vel[0] * vel[0] + vel[1] * vel[1] - p.v_max * p.v_max;
         let w = [vel[0] - va[0], vel[1] - va[1]];
-        out[s.primal_row(nl + 1)] = w[0] * w[0] + w[1] * w[1] - p.acc2 - lacc / (2.0 * XI2_WEIGHT);
+        out[s.primal_row(nl + 1)] =
+            w[0] * w[0] + w[1] * w[1] - p.acc2 - lacc / ACC_LAMBDA_PER_RELAX;
     }
 
     /// The jets of every line at the local inputs `z` into `jets` (one per line).
@@ -417,7 +423,7 @@ impl KktGroup {
             at(row, v + 1, -jet.n[1]);
             if self.kinds[j].is_agent() {
                 for a in 0..s.agent_lines() {
-                    at(row, s.lambda(a), -1.0 / (2.0 * XI_WEIGHT));
+                    at(row, s.lambda(a), -1.0 / AGENT_LAMBDA_PER_RELAX);
                 }
             }
         }
@@ -428,7 +434,7 @@ impl KktGroup {
             at(ra, v + c, 2.0 * w);
             at(ra, VA + c, -2.0 * w);
         }
-        at(ra, s.lambda(nl + 1), -1.0 / (2.0 * XI2_WEIGHT));
+        at(ra, s.lambda(nl + 1), -1.0 / ACC_LAMBDA_PER_RELAX);
     }
 
     /// Dense Hessian of `Σ_r mu[r]·row_r` (row-major `len × len`, full) into `scratch.hess`,

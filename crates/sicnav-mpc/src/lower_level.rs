@@ -149,7 +149,9 @@ pub(crate) fn solve_lower_level(
     lambda[nl + 1] = b.max(0.0);
     let agent: f64 = lambda[..s.agent_lines()].iter().sum();
     // Where a relaxation is in use, its value from its stationarity (ξ has little curvature,
-    // so the QP determines it loosely).
+    // so the QP determines it loosely). Written out here rather than through
+    // `kkt::relaxations`: this solve is the independent reference of `verify` and of the
+    // tests of that formula.
     let xi = if xi > 1e-6 {
         agent / (200.0 * sigma)
     } else {

@@ -284,7 +284,8 @@ macro_rules! setters {
 
 setters!(
     tol: f64, constr_viol_tol: f64, dual_inf_tol: f64, compl_inf_tol: f64, acceptable_tol: f64,
-    acceptable_iter: usize, stall_iter: usize, stall_tol: f64, max_iter: usize, time_limit: Option<Duration>, mu_init: f64,
+    acceptable_iter: usize, stall_iter: usize, stall_tol: f64, max_iter: usize,
+    time_limit: Option<Duration>, mu_init: f64,
     barrier: BarrierStrategy, tau_min: f64, bound_relax_factor: f64,
     nlp_scaling_max_gradient: f64, bound_push: f64, bound_mult_init: f64,
     constr_mult_init_max: f64, least_squares_init_duals: bool, max_soc: usize,
