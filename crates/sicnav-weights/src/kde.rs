@@ -123,30 +123,56 @@ impl KdeConfig {
     }
 }
 
-/// Per-step normalised log-density q_t(i) of n points of dimension d (`points[i]`).
+/// The `n` rows of a row-major `n × dim` array (also for `dim = 0`, an empty crowd, where
+/// `chunks_exact` would panic).
+fn rows(v: &[f64], n: usize, dim: usize) -> impl Iterator<Item = &[f64]> {
+    (0..n).map(move |i| &v[i * dim..(i + 1) * dim])
+}
+
+/// Per-step normalised log-density q_t(i) of `n` points of dimension `dim`, row-major in
+/// `points` (`points[i·dim..(i + 1)·dim]` is point i).
+///
+/// q_i = LSE_j(−½‖z_ij‖² − z_const); the largest term is j = i (‖z_ii‖ = 0), so
+/// q_i = −z_const + ln Σ_j exp(−½‖z_ij‖²) with every sum ≥ 1. The kernel is symmetric, so
+/// each pair is evaluated once and added to both rows, and a term exp(−½‖z‖²) < 2⁻⁵⁴
+/// (½‖z‖² > 38) is below half an ulp of any sum ≥ 1: adding it cannot change the sum in
+/// double precision, so such pairs are skipped ([`kernel_sums`], which at the reference
+/// bandwidths 0.01–0.1 m visits few pairs: the kernel precision is `C/b⁴`, far narrower
+/// than the sample spread). The test `step_scores_are_bitwise_those_of_the_pair_loop`
+/// keeps the plain pair loop as the reference for these bits.
 fn step_scores(
-    points: &[Vec<f64>],
+    points: &[f64],
+    n: usize,
     dim: usize,
     b: f64,
     jitter: f64,
 ) -> Result<Vec<f64>, WeightsError> {
-    let n = points.len();
+    debug_assert_eq!(points.len(), n * dim);
     let mut mean = vec![0.0; dim];
-    for x in points {
+    for x in rows(points, n, dim) {
         for (m, v) in mean.iter_mut().zip(x) {
             *m += v / n as f64;
         }
     }
-    let mut m = Matrix::zeros(dim, dim);
+    // C/b² (row-major, summed over the points in order), then the jitter.
+    let mut cov = vec![0.0; dim * dim];
     if n > 1 {
         let scale = 1.0 / ((n - 1) as f64 * b * b);
-        for x in points {
-            for r in 0..dim {
-                for c in 0..dim {
-                    m.add(r, c, (x[r] - mean[r]) * (x[c] - mean[c]) * scale);
+        let mut dev = vec![0.0; dim];
+        for x in rows(points, n, dim) {
+            for ((d, xr), mr) in dev.iter_mut().zip(x).zip(&mean) {
+                *d = xr - mr;
+            }
+            for (r, &dr) in dev.iter().enumerate() {
+                for (e, &dc) in cov[r * dim..(r + 1) * dim].iter_mut().zip(&dev) {
+                    *e += dr * dc * scale;
                 }
             }
         }
+    }
+    let mut m = Matrix::zeros(dim, dim);
+    for (k, v) in cov.into_iter().enumerate() {
+        m.set(k / dim, k % dim, v);
     }
     for r in 0..dim {
         m.add(r, r, jitter);
@@ -154,42 +180,125 @@ fn step_scores(
     let a = spd_inverse(&m, "KDE C/b² + jitter·I")?;
     let l = cholesky(&a, "KDE A = (C/b² + jitter·I)⁻¹")?;
     let li = lower_inverse(&l);
-    // y_i = x_iᵀ L⁻¹ / b, so z_ij = y_i − y_j.
-    // Row-major n × dim (one allocation, contiguous rows for the pair loop).
-    let li = &li;
-    let y: Vec<f64> = points
-        .iter()
-        .flat_map(|x| (0..dim).map(move |k| (0..dim).map(|r| x[r] * li.get(r, k)).sum::<f64>() / b))
+    // y_i = x_iᵀ L⁻¹ / b (row-major n × dim), so z_ij = y_i − y_j.
+    let li_cols: Vec<Vec<f64>> = (0..dim)
+        .map(|k| (0..dim).map(|r| li.get(r, k)).collect())
         .collect();
+    let mut y = Vec::with_capacity(n * dim);
+    for x in rows(points, n, dim) {
+        for col in &li_cols {
+            let dot: f64 = x.iter().zip(col).map(|(xr, lrk)| xr * lrk).sum();
+            y.push(dot / b);
+        }
+    }
     let log_det: f64 = 2.0 * (0..dim).map(|k| l.get(k, k).ln()).sum::<f64>();
     let z_const =
         0.5 * dim as f64 * (2.0 * std::f64::consts::PI).ln() + 0.5 * log_det + (n as f64).ln();
-    // q_i = LSE_j(−½‖z_ij‖² − z_const): the largest term is j = i (‖z_ii‖ = 0), so
-    // q_i = −z_const + ln Σ_j exp(−½‖z_ij‖²) with every sum ≥ 1, and the kernel is
-    // symmetric: each pair is evaluated once and added to both rows.
-    //
-    // A term exp(−½‖z‖²) < 2⁻⁵⁴ (½‖z‖² > 38) is below half an ulp of any sum ≥ 1, so adding
-    // it cannot change the sum in double precision: such pairs (most of them at the reference
-    // bandwidths 0.01–0.1) are skipped without evaluating the exponential, and the result is
-    // bitwise the same.
-    const NEGLIGIBLE: f64 = 38.0;
-    let mut sums = vec![1.0f64; n];
-    for i in 0..n {
-        let yi = &y[i * dim..(i + 1) * dim];
-        for j in i + 1..n {
-            let yj = &y[j * dim..(j + 1) * dim];
-            let d2: f64 = yi.iter().zip(yj).map(|(a, b)| (a - b) * (a - b)).sum();
-            let half = 0.5 * d2;
-            if half < NEGLIGIBLE {
-                let e = (-half).exp();
-                sums[i] += e;
-                sums[j] += e;
-            }
-        }
-    }
+    let sums = kernel_sums(&y, n, dim);
     let mut q: Vec<f64> = sums.iter().map(|s| s.ln() - z_const).collect();
     normalise_log_weights(&mut q);
     Ok(q)
+}
+
+/// `Σ_j exp(−½‖y_i − y_j‖²)` for every point i of `y` (row-major `n × dim`), the term j = i
+/// (= 1) included, with the terms below 2⁻⁵⁴ (`½‖·‖² ≥ 38`) left out: bitwise the sums of
+/// the plain loop over the pairs `i < j` in index order that adds each counting kernel to
+/// both rows (see [`step_scores`]).
+///
+/// The squared distance is summed coordinate by coordinate in order. Its partial sums never
+/// decrease (every term is ≥ 0 and rounding is monotone), so the rounded sum is at least the
+/// rounded square of any one term: `|Δy_0| ≥ √76` (a little more, for that rounding) already
+/// means the pair does not count. With the points sorted by `y_0`, each point needs only
+/// the others within that window; the kernels that count are then added in the plain loop's
+/// order (pairs by first, then second index), so every sum gets the same terms in the same
+/// order. When the windows hold more than a quarter of all pairs (wide kernels), every pair
+/// is visited instead, coordinate-major so that the distances from one point to all later
+/// ones are computed together.
+fn kernel_sums(y: &[f64], n: usize, dim: usize) -> Vec<f64> {
+    const NEGLIGIBLE: f64 = 38.0;
+    const CUTOFF: f64 = 2.0 * NEGLIGIBLE;
+    let mut sums = vec![1.0f64; n];
+    if dim == 0 {
+        // No coordinates (an empty crowd): every pair is at distance 0 and counts with 1.
+        for i in 0..n {
+            for j in i + 1..n {
+                sums[i] += 1.0;
+                sums[j] += 1.0;
+            }
+        }
+        return sums;
+    }
+    if n < 2 {
+        return sums;
+    }
+    let window = CUTOFF.sqrt() * (1.0 + 1e-9);
+    let first = |i: usize| y[i * dim];
+    // Points whose first coordinate is not finite never count (their ‖z‖² is ∞ or NaN).
+    let mut order: Vec<usize> = (0..n).filter(|&i| first(i).is_finite()).collect();
+    order.sort_by(|&p, &q| first(p).total_cmp(&first(q)).then(p.cmp(&q)));
+    let m = order.len();
+    // Sorted positions r + 1..hi[r] lie within `window` above position r.
+    let mut hi = vec![0usize; m];
+    let mut b = 0usize;
+    for r in 0..m {
+        let v = first(order[r]);
+        b = b.max(r + 1);
+        while b < m && first(order[b]) - v < window {
+            b += 1;
+        }
+        hi[r] = b;
+    }
+    let candidates: usize = (0..m).map(|r| hi[r] - r - 1).sum();
+    if 4 * candidates > n * (n - 1) / 2 {
+        // Wide kernels: every pair, distances coordinate-major.
+        let mut yt = vec![0.0; n * dim];
+        for (i, yi) in y.chunks_exact(dim).enumerate() {
+            for (k, v) in yi.iter().enumerate() {
+                yt[k * n + i] = *v;
+            }
+        }
+        let mut d2 = vec![0.0f64; n];
+        for i in 0..n {
+            let rest = &mut d2[i + 1..];
+            rest.iter_mut().for_each(|v| *v = 0.0);
+            for col in yt.chunks_exact(n) {
+                let c = col[i];
+                for (acc, v) in rest.iter_mut().zip(&col[i + 1..]) {
+                    let t = c - v;
+                    *acc += t * t;
+                }
+            }
+            for (j, &dd) in rest.iter().enumerate() {
+                if 0.5 * dd < NEGLIGIBLE {
+                    let e = (-(0.5 * dd)).exp();
+                    sums[i] += e;
+                    sums[i + 1 + j] += e;
+                }
+            }
+        }
+        return sums;
+    }
+    // Narrow kernels: the candidates of each window, then the counting kernels added in the
+    // plain loop's order (pairs by first, then second index).
+    let mut counting: Vec<(usize, usize, f64)> = Vec::new();
+    for r in 0..m {
+        for &q in &order[r + 1..hi[r]] {
+            let p = order[r];
+            let (i, j) = (p.min(q), p.max(q));
+            let (yi, yj) = (&y[i * dim..(i + 1) * dim], &y[j * dim..(j + 1) * dim]);
+            let d2: f64 = yi.iter().zip(yj).map(|(a, b)| (a - b) * (a - b)).sum();
+            if 0.5 * d2 < NEGLIGIBLE {
+                counting.push((i, j, d2));
+            }
+        }
+    }
+    counting.sort_unstable_by_key(|&(i, j, _)| (i, j));
+    for (i, j, d2) in counting {
+        let e = (-(0.5 * d2)).exp();
+        sums[i] += e;
+        sums[j] += e;
+    }
+    sums
 }
 
 /// Joint KDE scores (S entries): each sample is one point in R^{2H} per step (§4.3 "Joint").
@@ -206,13 +315,17 @@ pub fn kde_scores_joint(samples: &Samples, config: &KdeConfig) -> Result<Vec<f64
         steps,
     } = samples.shape();
     let mut score = vec![0.0; n];
+    let mut points = Vec::with_capacity(n * 2 * h);
     for (t, b) in config.bandwidths(steps).into_iter().enumerate() {
-        let points: Vec<Vec<f64>> = (0..n)
-            .map(|s| (0..h).flat_map(|i| samples.position(s, i, t)).collect())
-            .collect();
+        points.clear();
+        for s in 0..n {
+            for i in 0..h {
+                points.extend_from_slice(&samples.position(s, i, t));
+            }
+        }
         for (sc, q) in score
             .iter_mut()
-            .zip(step_scores(&points, 2 * h, b, config.jitter)?)
+            .zip(step_scores(&points, n, 2 * h, b, config.jitter)?)
         {
             *sc += q;
         }
@@ -239,9 +352,8 @@ pub fn kde_scores_individual(
     let mut score = vec![0.0; h * n];
     for i in 0..h {
         for (t, &b) in bws.iter().enumerate() {
-            let points: Vec<Vec<f64>> =
-                (0..n).map(|s| samples.position(s, i, t).to_vec()).collect();
-            let q = step_scores(&points, 2, b, config.jitter)?;
+            let points: Vec<f64> = (0..n).flat_map(|s| samples.position(s, i, t)).collect();
+            let q = step_scores(&points, n, 2, b, config.jitter)?;
             for (sc, q) in score[i * n..(i + 1) * n].iter_mut().zip(q) {
                 *sc += q;
             }
@@ -404,7 +516,8 @@ mod tests {
         let mut rnd = || rng.random::<f64>() - 0.5;
         for (n, dim, b) in [(30, 2, 0.05), (40, 6, 0.01), (25, 4, 0.5), (12, 6, 3.0)] {
             let points: Vec<Vec<f64>> = (0..n).map(|_| (0..dim).map(|_| rnd()).collect()).collect();
-            let fast = step_scores(&points, dim, b, 1e-6).unwrap();
+            let flat: Vec<f64> = points.iter().flatten().copied().collect();
+            let fast = step_scores(&flat, n, dim, b, 1e-6).unwrap();
             let mean: Vec<f64> = (0..dim)
                 .map(|r| points.iter().map(|x| x[r]).sum::<f64>() / n as f64)
                 .collect();
@@ -451,5 +564,114 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The implementation of 2026-12-23 (every pair visited in index order, the squared
+    /// distance summed over all coordinates, negligible kernels skipped), kept as the
+    /// reference for the pruned pair search.
+    fn step_scores_pair_loop(points: &[Vec<f64>], dim: usize, b: f64, jitter: f64) -> Vec<f64> {
+        let n = points.len();
+        let mut mean = vec![0.0; dim];
+        for x in points {
+            for (m, v) in mean.iter_mut().zip(x) {
+                *m += v / n as f64;
+            }
+        }
+        let mut m = Matrix::zeros(dim, dim);
+        if n > 1 {
+            let scale = 1.0 / ((n - 1) as f64 * b * b);
+            for x in points {
+                for r in 0..dim {
+                    for c in 0..dim {
+                        m.add(r, c, (x[r] - mean[r]) * (x[c] - mean[c]) * scale);
+                    }
+                }
+            }
+        }
+        for r in 0..dim {
+            m.add(r, r, jitter);
+        }
+        let a = spd_inverse(&m, "m").unwrap();
+        let l = cholesky(&a, "a").unwrap();
+        let li = lower_inverse(&l);
+        let y: Vec<f64> = points
+            .iter()
+            .flat_map(|x| {
+                let li = &li;
+                (0..dim).map(move |k| (0..dim).map(|r| x[r] * li.get(r, k)).sum::<f64>() / b)
+            })
+            .collect();
+        let log_det: f64 = 2.0 * (0..dim).map(|k| l.get(k, k).ln()).sum::<f64>();
+        let z_const =
+            0.5 * dim as f64 * (2.0 * std::f64::consts::PI).ln() + 0.5 * log_det + (n as f64).ln();
+        let mut sums = vec![1.0f64; n];
+        for i in 0..n {
+            let yi = &y[i * dim..(i + 1) * dim];
+            for j in i + 1..n {
+                let yj = &y[j * dim..(j + 1) * dim];
+                let d2: f64 = yi.iter().zip(yj).map(|(a, b)| (a - b) * (a - b)).sum();
+                let half = 0.5 * d2;
+                if half < 38.0 {
+                    let e = (-half).exp();
+                    sums[i] += e;
+                    sums[j] += e;
+                }
+            }
+        }
+        let mut q: Vec<f64> = sums.iter().map(|s| s.ln() - z_const).collect();
+        normalise_log_weights(&mut q);
+        q
+    }
+
+    /// The pruned search gives bitwise the scores of the plain pair loop: at the reference
+    /// bandwidths (almost no pair counts), at wide ones (most pairs count), with clustered
+    /// and duplicated points (ties in the sort key, exact-zero distances).
+    #[test]
+    fn step_scores_are_bitwise_those_of_the_pair_loop() {
+        let mut rng = StdRng::seed_from_u64(11);
+        let mut checked_counting = 0;
+        for (n, dim, b) in [
+            (100, 6, 0.01),
+            (100, 6, 0.1),
+            (100, 2, 0.05),
+            (60, 4, 0.5),
+            (40, 6, 3.0),
+            (30, 2, 10.0),
+            (1, 6, 0.01),
+            (2, 2, 0.05),
+            (5, 0, 0.01),
+        ] {
+            for clustered in [false, true] {
+                let mut points: Vec<Vec<f64>> = (0..n)
+                    .map(|_| (0..dim).map(|_| rng.random::<f64>() - 0.5).collect())
+                    .collect();
+                if clustered && n > 3 {
+                    // A few tight clusters and exact duplicates.
+                    for (i, point) in points.iter_mut().enumerate() {
+                        let c = i % 3;
+                        for (k, v) in point.iter_mut().enumerate() {
+                            *v = c as f64 + (k as f64) * 0.1 + 1e-4 * *v;
+                        }
+                    }
+                    points[1] = points[4].clone();
+                }
+                let flat: Vec<f64> = points.iter().flatten().copied().collect();
+                let fast = step_scores(&flat, n, dim, b, 1e-6).unwrap();
+                let plain = step_scores_pair_loop(&points, dim, b, 1e-6);
+                for (i, (a, p)) in fast.iter().zip(&plain).enumerate() {
+                    assert_eq!(
+                        a.to_bits(),
+                        p.to_bits(),
+                        "n {n} d {dim} b {b}: {i}: {a} vs {p}"
+                    );
+                }
+                let uniform = -(n as f64).ln();
+                if plain.iter().any(|v| (v - uniform).abs() > 1e-12) {
+                    checked_counting += 1;
+                }
+            }
+        }
+        // The cases must include some whose kernels change the scores.
+        assert!(checked_counting >= 4, "{checked_counting}");
     }
 }
