@@ -693,6 +693,39 @@ fn perturbation_memory_saves_factorisations_on_nonconvex_problems() {
 /// correction at the first solve's (the MPC's sequence of warm-started solves): on hs001–hs030
 /// solved twice from the same start, the second solves reach the same results with fewer
 /// factorisations in all, and without the memory both solves are identical.
+/// After `forget_history` a solver solves bitwise as a new one (its memory of the previous
+/// solve's inertia correction is gone); without it, the second solve differs (the test
+/// above), so the check can fail.
+#[test]
+fn a_solver_that_forgot_its_history_solves_as_a_new_one() {
+    let mut changed = 0;
+    for (k, problem) in hs_problems() {
+        let settings = Settings {
+            perturbation_memory: true,
+            ..Settings::default()
+        };
+        let fresh = Solver::new(&problem, settings.clone())
+            .unwrap()
+            .solve()
+            .unwrap();
+        let mut solver = Solver::new(&problem, settings).unwrap();
+        let _ = solver.solve().unwrap();
+        let remembered = solver.solve().unwrap();
+        solver.forget_history();
+        let forgot = solver.solve().unwrap();
+        assert_eq!(forgot.x, fresh.x, "hs{k:03}");
+        assert_eq!(forgot.info.iterations, fresh.info.iterations, "hs{k:03}");
+        assert_eq!(
+            forgot.info.factorizations, fresh.info.factorizations,
+            "hs{k:03}"
+        );
+        if remembered.info.factorizations != fresh.info.factorizations {
+            changed += 1;
+        }
+    }
+    assert!(changed > 0, "no problem's second solve used the memory");
+}
+
 #[test]
 fn perturbation_memory_carries_over_to_the_next_solve() {
     let (mut first_f, mut second_f, mut compared) = (0usize, 0usize, 0usize);

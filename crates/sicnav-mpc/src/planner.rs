@@ -639,12 +639,16 @@ impl Planner for MpcPlanner {
         &self.name
     }
 
-    /// Starts an episode: forgets the previous plan and the solver (whose inertia-correction
-    /// memory would otherwise carry over), and re-seeds the built-in predictor, so that a
-    /// reset planner plans exactly as a new one (a custom predictor keeps its own state).
+    /// Starts an episode: forgets the previous plan and the solver's history (its
+    /// inertia-correction memory, [`Solver::forget_history`]; the solver itself and its
+    /// symbolic analysis are kept, 1–2.6 ms per episode on the presets), and re-seeds the
+    /// built-in predictor, so that a reset planner plans exactly as a new one (a custom
+    /// predictor keeps its own state).
     fn reset(&mut self, _first: &Observation) {
         self.previous = None;
-        self.solver = None;
+        if let Some(solver) = self.solver.as_mut() {
+            solver.forget_history();
+        }
         if !self.custom_predictor {
             self.predictor = Self::default_predictor(&self.config);
         }

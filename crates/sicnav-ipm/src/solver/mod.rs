@@ -277,6 +277,16 @@ impl<P: Nlp> Solver<P> {
         Ok(())
     }
 
+    /// Forgets what earlier solves left for the next one (the inertia-correction memory of
+    /// [`Settings::perturbation_memory`] and a warm start not yet used), keeping the symbolic
+    /// analysis: the next solve runs exactly as that of a new `Solver` with the same problem
+    /// and settings, without repeating the ordering and the analysis (for a caller that starts
+    /// a new, independent sequence of solves, such as a planner at the start of an episode).
+    pub fn forget_history(&mut self) {
+        self.perturbation = None;
+        self.warm = None;
+    }
+
     /// Keep a per-iteration log in [`Solution::log`].
     pub fn set_record_iterations(&mut self, record: bool) {
         self.record = record;
