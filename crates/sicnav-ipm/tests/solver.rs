@@ -689,13 +689,9 @@ fn perturbation_memory_saves_factorisations_on_nonconvex_problems() {
     );
 }
 
-/// With perturbation memory, a second solve of the same `Solver` starts its first inertia
-/// correction at the first solve's (the MPC's sequence of warm-started solves): on hs001–hs030
-/// solved twice from the same start, the second solves reach the same results with fewer
-/// factorisations in all, and without the memory both solves are identical.
 /// After `forget_history` a solver solves bitwise as a new one (its memory of the previous
 /// solve's inertia correction is gone); without it, the second solve differs (the test
-/// above), so the check can fail.
+/// below), so the check can fail.
 #[test]
 fn a_solver_that_forgot_its_history_solves_as_a_new_one() {
     let mut changed = 0;
@@ -726,6 +722,10 @@ fn a_solver_that_forgot_its_history_solves_as_a_new_one() {
     assert!(changed > 0, "no problem's second solve used the memory");
 }
 
+/// With perturbation memory, a second solve of the same `Solver` starts its first inertia
+/// correction at the first solve's (the MPC's sequence of warm-started solves): on hs001–hs030
+/// solved twice from the same start, the second solves reach the same results with fewer
+/// factorisations in all, and without the memory both solves are identical.
 #[test]
 fn perturbation_memory_carries_over_to_the_next_solve() {
     let (mut first_f, mut second_f, mut compared) = (0usize, 0usize, 0usize);
