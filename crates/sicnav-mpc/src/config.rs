@@ -229,6 +229,12 @@ pub struct SolverOptions {
     pub stall_iterations: usize,
     /// The optimality error of the stall exit (the reference acados' tolerance 1e-3, §1.9).
     pub stall_tolerance: f64,
+    /// Start a solve whose warm start is the shifted previous plan with that plan's
+    /// multipliers of the robot rows shifted the same way (dynamics, speed changes,
+    /// separations, walls; stage `k` takes those of stage `k + 1`, the last keeps its own;
+    /// the lower-level and sample rows start at zero as before). Measured on 2026-12-24
+    /// (docs/mpc.md): one iteration fewer at the median for every SICNav preset.
+    pub shift_duals: bool,
 }
 
 impl Default for SolverOptions {
@@ -242,6 +248,7 @@ impl Default for SolverOptions {
             complementarity_duals: true,
             stall_iterations: 3,
             stall_tolerance: 1e-3,
+            shift_duals: true,
         }
     }
 }
@@ -257,6 +264,7 @@ impl SolverOptions {
             complementarity_duals: false,
             stall_iterations: 0,
             stall_tolerance: 1e-3,
+            shift_duals: false,
         }
     }
 }

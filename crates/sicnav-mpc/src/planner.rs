@@ -10,7 +10,8 @@
 //!    solution, a rollout of the ORCA-as-robot policy ([`OrcaRobot`]) over the horizon on the
 //!    predicted humans. Slacks start at the rows' violations. With the ORCA-KKT model the
 //!    humans are rolled forward along that robot trajectory with their own lower-level QPs
-//!    ([`crate::warm_start`]).
+//!    ([`crate::warm_start`]). With the shifted plan, the multipliers of its robot rows are
+//!    shifted the same way ([`SolverOptions::shift_duals`](crate::SolverOptions)).
 //! 3. The NLP is solved with sicnav-ipm, with the remaining time budget as its deadline.
 //! 4. Acceptance: status solved, acceptable, iteration limit or time limit, and largest
 //!    violation of the dynamics and bounds ≤ [`MpcConfig::acceptance_violation`]. With the
@@ -42,7 +43,7 @@ use crate::config::{GoalModel, HumanModel, MpcConfig, SampleModel};
 use crate::error::MpcError;
 use crate::problem::{Layout, MpcData, MpcProblem, SampleGoals, NX};
 use crate::verify::{verify_lower_level, LowerLevelCheck};
-use crate::warm_start::roll_out_humans;
+use crate::warm_start::{roll_out_humans, shifted_robot_duals};
 
 /// Which option produced the applied action.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -106,6 +107,9 @@ pub struct MpcPlanner {
     solver: Option<Solver<MpcProblem>>,
     /// The last accepted solution and how many times in a row it was reused.
     previous: Option<(Vec<f64>, usize)>,
+    /// The constraint multipliers `y` of the solve that gave `previous` (kept with it,
+    /// cleared with it; [`SolverOptions::shift_duals`](crate::SolverOptions)).
+    previous_duals: Option<Vec<f64>>,
     orca: OrcaRobot,
     /// The ORCA-robot action for the current observation, when the rollout computed it this
     /// step (the fallback reuses it instead of solving the same QP again).
@@ -153,6 +157,7 @@ impl MpcPlanner {
             name: name.to_string(),
             solver: None,
             previous: None,
+            previous_duals: None,
             orca: OrcaRobot::default(),
             orca_action: None,
             limits,
@@ -529,7 +534,13 @@ impl MpcPlanner {
         }
     }
 
-    fn solve(&mut self, obs: &Observation, t0: Instant) -> Result<Option<Vec<f64>>, MpcError> {
+    /// The accepted solution `(x, y)`, if any.
+    #[allow(clippy::type_complexity)]
+    fn solve(
+        &mut self,
+        obs: &Observation,
+        t0: Instant,
+    ) -> Result<Option<(Vec<f64>, Vec<f64>)>, MpcError> {
         let data = self.data(obs)?;
         let layout = Layout::of(&self.config, &data);
         let remaining = self.config.time_budget.as_secs_f64() - t0.elapsed().as_secs_f64();
@@ -545,6 +556,7 @@ impl MpcPlanner {
                     .map_err(|e| MpcError::Solver(e.to_string()))?,
             );
             self.previous = None;
+            self.previous_duals = None;
         } else if let Some(solver) = self.solver.as_mut() {
             solver.problem_mut().set_data(data);
         }
@@ -579,10 +591,18 @@ impl MpcPlanner {
         solver
             .set_settings(settings)
             .map_err(|e| MpcError::Solver(e.to_string()))?;
+        // The shifted plan's multipliers of the robot rows (only with the shifted plan as
+        // the start: the ORCA rollout has no duals to go with it).
+        let y = match (&self.previous_duals, self.report.shifted_start) {
+            (Some(y), true) if self.config.solver.shift_duals => {
+                shifted_robot_duals(&solver.problem().layout(), y)
+            }
+            _ => None,
+        };
         solver
             .set_warm_start(WarmStart {
                 x: start,
-                y: None,
+                y,
                 z_lower: None,
                 z_upper: None,
                 mu: Some(self.config.solver.warm_start_mu),
@@ -630,7 +650,7 @@ impl MpcPlanner {
         if accepted && lower && m.verify {
             self.report.verification = Some(verify_lower_level(problem, &sol.x));
         }
-        Ok(accepted.then_some(sol.x))
+        Ok(accepted.then_some((sol.x, sol.y)))
     }
 }
 
@@ -646,6 +666,7 @@ impl Planner for MpcPlanner {
     /// predictor keeps its own state).
     fn reset(&mut self, _first: &Observation) {
         self.previous = None;
+        self.previous_duals = None;
         if let Some(solver) = self.solver.as_mut() {
             solver.forget_history();
         }
@@ -663,6 +684,7 @@ impl Planner for MpcPlanner {
         if !Self::observation_ok(obs) {
             self.report.decision = Decision::Brake;
             self.previous = None;
+            self.previous_duals = None;
             return Action { v: 0.0, omega: 0.0 };
         }
         let result = self.solve(obs, t0);
@@ -670,13 +692,14 @@ impl Planner for MpcPlanner {
             self.report.error = Some(e.clone());
         }
         let action = match result {
-            Ok(Some(z)) => {
+            Ok(Some((z, y))) => {
                 self.report.decision = Decision::Mpc;
                 let a = Action {
                     v: z[0],
                     omega: z[1],
                 };
                 self.previous = Some((z, 0));
+                self.previous_duals = Some(y);
                 a
             }
             _ => {
@@ -688,6 +711,7 @@ impl Planner for MpcPlanner {
                 if a.v.is_finite() && a.omega.is_finite() {
                     self.report.decision = Decision::WarmStart;
                     self.previous = None;
+                    self.previous_duals = None;
                     a
                 } else if let Some((z, used)) = self
                     .previous
@@ -708,6 +732,7 @@ impl Planner for MpcPlanner {
                     a
                 } else {
                     self.report.decision = Decision::Brake;
+                    self.previous_duals = None;
                     self.brake(obs)
                 }
             }

@@ -8,7 +8,25 @@
 use crate::kkt::PA;
 use crate::lower_level::solve_lower_level;
 use crate::lower_level_ipm::solve_lower_level_ipm;
-use crate::problem::MpcProblem;
+use crate::problem::{Layout, MpcProblem};
+
+/// Starting multipliers for the next solve from the previous solution's `y` (all rows, the
+/// reported sign), shifted by one stage like its controls: the robot rows of stage `k`
+/// (dynamics, speed changes, separations, walls: [`Layout::rows_per_stage`] each) take those
+/// of stage `k + 1`, and the last stage keeps its own. Every other row (lower levels, weight
+/// updates, near rows) starts at zero, as without a shift. `None` if `y` is not of `layout`.
+pub(crate) fn shifted_robot_duals(layout: &Layout, y: &[f64]) -> Option<Vec<f64>> {
+    if y.len() != layout.num_rows() || layout.horizon == 0 {
+        return None;
+    }
+    let per = layout.rows_per_stage();
+    let mut out = vec![0.0; y.len()];
+    for k in 0..layout.horizon {
+        let from = (k + 1).min(layout.horizon - 1);
+        out[k * per..(k + 1) * per].copy_from_slice(&y[from * per..(from + 1) * per]);
+    }
+    Some(out)
+}
 
 /// Fills `p_{i,k+1}, v_i, ξ_i, ξ2_i, λ_i` of every stage of `z` (whose robot states must
 /// already be set). Returns the number of QPs that failed (their human keeps its velocity,
@@ -56,4 +74,33 @@ pub(crate) fn roll_out_humans(problem: &MpcProblem, z: &mut [f64]) -> usize {
     }
     problem.fill_near_slacks(z);
     failed
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::MpcConfig;
+    use crate::test_support::{corridor_data, Rng};
+
+    /// Row r of stage k gets the previous row r of stage k + 1 (the last stage its own),
+    /// every row after the robot rows zero; another layout's vector gives none.
+    #[test]
+    fn robot_duals_shift_by_one_stage() {
+        let config = MpcConfig::sicnav_cvg();
+        let data = corridor_data(config.horizon, &mut Rng(3));
+        let layout = Layout::of(&config, &data);
+        let per = layout.rows_per_stage();
+        let n = layout.num_rows();
+        assert!(layout.lower_level && n > layout.horizon * per);
+        let y: Vec<f64> = (0..n).map(|i| i as f64 + 1.0).collect();
+        let out = shifted_robot_duals(&layout, &y).expect("same layout");
+        for k in 0..layout.horizon {
+            let from = (k + 1).min(layout.horizon - 1);
+            for r in 0..per {
+                assert_eq!(out[k * per + r], y[from * per + r], "stage {k} row {r}");
+            }
+        }
+        assert!(out[layout.horizon * per..].iter().all(|&v| v == 0.0));
+        assert!(shifted_robot_duals(&layout, &y[1..]).is_none());
+    }
 }

@@ -109,6 +109,62 @@ fn mpc_cvmm_reaches_the_goal_in_the_corridor() {
     );
 }
 
+/// Counts the interior-point iterations of the warm-started (shifted-plan) solves.
+struct Iterations<'a> {
+    inner: &'a mut MpcPlanner,
+    warm_started: usize,
+}
+
+impl Planner for Iterations<'_> {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn reset(&mut self, first: &sicnav_sim::Observation) {
+        self.inner.reset(first);
+    }
+    fn plan(&mut self, o: &sicnav_sim::Observation) -> sicnav_sim::Action {
+        let a = self.inner.plan(o);
+        let r = self.inner.last_report();
+        if r.shifted_start {
+            self.warm_started += r.iterations;
+        }
+        a
+    }
+}
+
+/// Starting each warm-started solve with the previous plan's robot-row multipliers
+/// (`SolverOptions::shift_duals`) takes fewer iterations than starting them at zero, with
+/// the same outcome: MPC-CVMM, corridor episodes 0..4 (9.7 → 8.8 iterations per solve in the
+/// release closed loop).
+#[test]
+fn shifted_duals_save_iterations() {
+    let scenario = ScenarioConfig::reference();
+    let mut totals = Vec::new();
+    for shift in [false, true] {
+        let mut config = MpcConfig::reference();
+        config.solver.shift_duals = shift;
+        config.time_budget = std::time::Duration::from_secs(2);
+        let mut planner = MpcPlanner::new("mpc-cvmm", config).unwrap();
+        let mut counter = Iterations {
+            inner: &mut planner,
+            warm_started: 0,
+        };
+        let mut successes = 0;
+        for seed in 0..4u64 {
+            let e = run_episode(&scenario, seed, &mut counter as &mut dyn Planner).unwrap();
+            successes += usize::from(e.metrics.success);
+        }
+        assert_eq!(successes, 4, "shift_duals = {shift}");
+        totals.push(counter.warm_started);
+    }
+    assert!(
+        totals[1] < totals[0],
+        "iterations of the warm-started solves: {} with the shifted duals, {} without",
+        totals[1],
+        totals[0]
+    );
+}
+
 #[test]
 fn first_step_is_planned_by_the_mpc() {
     let obs = first_observation(0);
