@@ -100,16 +100,25 @@ pub struct StepReport {
     pub error: Option<MpcError>,
 }
 
+/// An accepted solution kept for the next steps' warm starts and fallbacks.
+#[derive(Debug, Clone)]
+struct PreviousPlan {
+    /// The primal solution.
+    z: Vec<f64>,
+    /// Its constraint multipliers (the next warm start's robot rows,
+    /// [`SolverOptions::shift_duals`](crate::SolverOptions)).
+    y: Vec<f64>,
+    /// How many times in a row it was applied as the fallback.
+    used: usize,
+}
+
 /// The MPC planner.
 pub struct MpcPlanner {
     name: String,
     config: MpcConfig,
     solver: Option<Solver<MpcProblem>>,
     /// The last accepted solution and how many times in a row it was reused.
-    previous: Option<(Vec<f64>, usize)>,
-    /// The constraint multipliers `y` of the solve that gave `previous` (kept with it,
-    /// cleared with it; [`SolverOptions::shift_duals`](crate::SolverOptions)).
-    previous_duals: Option<Vec<f64>>,
+    previous: Option<PreviousPlan>,
     orca: OrcaRobot,
     /// The ORCA-robot action for the current observation, when the rollout computed it this
     /// step (the fallback reuses it instead of solving the same QP again).
@@ -157,7 +166,6 @@ impl MpcPlanner {
             name: name.to_string(),
             solver: None,
             previous: None,
-            previous_duals: None,
             orca: OrcaRobot::default(),
             orca_action: None,
             limits,
@@ -534,13 +542,8 @@ impl MpcPlanner {
         }
     }
 
-    /// The accepted solution `(x, y)`, if any.
-    #[allow(clippy::type_complexity)]
-    fn solve(
-        &mut self,
-        obs: &Observation,
-        t0: Instant,
-    ) -> Result<Option<(Vec<f64>, Vec<f64>)>, MpcError> {
+    /// The accepted solution, if any.
+    fn solve(&mut self, obs: &Observation, t0: Instant) -> Result<Option<PreviousPlan>, MpcError> {
         let data = self.data(obs)?;
         let layout = Layout::of(&self.config, &data);
         let remaining = self.config.time_budget.as_secs_f64() - t0.elapsed().as_secs_f64();
@@ -556,11 +559,10 @@ impl MpcPlanner {
                     .map_err(|e| MpcError::Solver(e.to_string()))?,
             );
             self.previous = None;
-            self.previous_duals = None;
         } else if let Some(solver) = self.solver.as_mut() {
             solver.problem_mut().set_data(data);
         }
-        let shifted = self.previous.as_ref().map(|(z, _)| {
+        let shifted = self.previous.as_ref().map(|PreviousPlan { z, .. }| {
             let mut u: Vec<[f64; 2]> = (0..layout.horizon)
                 .map(|k| [z[layout.control(k)], z[layout.control(k) + 1]])
                 .collect();
@@ -591,14 +593,13 @@ impl MpcPlanner {
         solver
             .set_settings(settings)
             .map_err(|e| MpcError::Solver(e.to_string()))?;
-        // The shifted plan's multipliers of the robot rows (only with the shifted plan as
-        // the start: the ORCA rollout has no duals to go with it).
-        let y = match (&self.previous_duals, self.report.shifted_start) {
-            (Some(y), true) if self.config.solver.shift_duals => {
-                shifted_robot_duals(&solver.problem().layout(), y)
-            }
-            _ => None,
-        };
+        // The shifted plan's multipliers of the robot rows (the ORCA rollout, used when there
+        // is no previous plan, has no duals to go with it).
+        let y = self
+            .previous
+            .as_ref()
+            .filter(|_| self.config.solver.shift_duals)
+            .and_then(|p| shifted_robot_duals(&solver.problem().layout(), &p.y));
         solver
             .set_warm_start(WarmStart {
                 x: start,
@@ -650,7 +651,11 @@ impl MpcPlanner {
         if accepted && lower && m.verify {
             self.report.verification = Some(verify_lower_level(problem, &sol.x));
         }
-        Ok(accepted.then_some((sol.x, sol.y)))
+        Ok(accepted.then(|| PreviousPlan {
+            z: sol.x,
+            y: sol.y,
+            used: 0,
+        }))
     }
 }
 
@@ -666,7 +671,6 @@ impl Planner for MpcPlanner {
     /// predictor keeps its own state).
     fn reset(&mut self, _first: &Observation) {
         self.previous = None;
-        self.previous_duals = None;
         if let Some(solver) = self.solver.as_mut() {
             solver.forget_history();
         }
@@ -684,7 +688,6 @@ impl Planner for MpcPlanner {
         if !Self::observation_ok(obs) {
             self.report.decision = Decision::Brake;
             self.previous = None;
-            self.previous_duals = None;
             return Action { v: 0.0, omega: 0.0 };
         }
         let result = self.solve(obs, t0);
@@ -692,14 +695,13 @@ impl Planner for MpcPlanner {
             self.report.error = Some(e.clone());
         }
         let action = match result {
-            Ok(Some((z, y))) => {
+            Ok(Some(plan)) => {
                 self.report.decision = Decision::Mpc;
                 let a = Action {
-                    v: z[0],
-                    omega: z[1],
+                    v: plan.z[0],
+                    omega: plan.z[1],
                 };
-                self.previous = Some((z, 0));
-                self.previous_duals = Some(y);
+                self.previous = Some(plan);
                 a
             }
             _ => {
@@ -711,28 +713,26 @@ impl Planner for MpcPlanner {
                 if a.v.is_finite() && a.omega.is_finite() {
                     self.report.decision = Decision::WarmStart;
                     self.previous = None;
-                    self.previous_duals = None;
                     a
-                } else if let Some((z, used)) = self
+                } else if let Some(plan) = self
                     .previous
                     .take()
-                    .filter(|(_, used)| *used < self.config.horizon)
+                    .filter(|p| p.used < self.config.horizon)
                 {
                     self.report.decision = Decision::PreviousPlan;
                     let l = self.solver.as_ref().map(|s| s.problem().layout());
-                    let k = used + 1;
+                    let k = plan.used + 1;
                     let a = match l {
                         Some(l) if k < l.horizon => Action {
-                            v: z[l.control(k)],
-                            omega: z[l.control(k) + 1],
+                            v: plan.z[l.control(k)],
+                            omega: plan.z[l.control(k) + 1],
                         },
                         _ => self.brake(obs),
                     };
-                    self.previous = Some((z, k));
+                    self.previous = Some(PreviousPlan { used: k, ..plan });
                     a
                 } else {
                     self.report.decision = Decision::Brake;
-                    self.previous_duals = None;
                     self.brake(obs)
                 }
             }
