@@ -965,3 +965,67 @@ fn stall_exit_returns_the_best_iterate() {
     assert_eq!(tight.x, full.x);
     assert!(with_stall(1, 0.0).validate().is_err());
 }
+
+/// The lifted constraint sides ([`Settings::mpcc_lift_sides`]) change the path, not the
+/// solution: the toys with a `variable ⊥ row` pair end at the same point either way.
+#[test]
+fn lifted_and_unlifted_pair_rows_reach_the_same_solution() {
+    let constraint_side = || {
+        let mut p = Toy::new(&[2.0, 1.0]).row(&[(0, 1.0), (1, 1.0)], 1.0, f64::INFINITY);
+        p.lower[0] = 0.0;
+        p.x0 = vec![0.5, 0.5];
+        p.pairs = vec![ComplementarityPair {
+            a: ComplementaritySide::Variable(0),
+            b: ComplementaritySide::Constraint(0),
+        }];
+        p
+    };
+    let upper_side = || {
+        let mut p = Toy::new(&[3.0, 2.0]).row(&[(0, 1.0)], f64::NEG_INFINITY, 1.0);
+        p.lower = vec![f64::NEG_INFINITY, 0.0];
+        p.x0 = vec![0.5, 0.0];
+        p.pairs = vec![ComplementarityPair {
+            a: ComplementaritySide::Variable(1),
+            b: ComplementaritySide::Constraint(0),
+        }];
+        p
+    };
+    for (name, make) in [
+        ("row ≥ 1", &constraint_side as &dyn Fn() -> Toy),
+        ("row ≤ 1", &upper_side),
+    ] {
+        let run = |lift: bool| {
+            solve(
+                make(),
+                Settings {
+                    mpcc_lift_sides: lift,
+                    ..Settings::default()
+                },
+            )
+        };
+        let (off, on) = (run(false), run(true));
+        assert!(
+            off.status().is_solved() && on.status().is_solved(),
+            "{name}"
+        );
+        assert_eq!(
+            on.x.len(),
+            2,
+            "{name}: the lifted variables are not reported"
+        );
+        assert_eq!(on.y.len(), 1, "{name}");
+        for (a, b) in off.x.iter().zip(&on.x) {
+            assert!(
+                (a - b).abs() < 1e-6,
+                "{name}: {:?} against {:?}",
+                off.x,
+                on.x
+            );
+        }
+        assert!(
+            on.info.complementarity_pairs <= 1e-7,
+            "{name}: {:?}",
+            on.info
+        );
+    }
+}

@@ -235,6 +235,14 @@ pub struct SolverOptions {
     /// the lower-level and sample rows start at zero as before). Measured on 2026-12-24
     /// (docs/mpc.md): one iteration fewer at the median for every SICNav preset.
     pub shift_duals: bool,
+    /// Give each lower-level primal row that is a complementarity side its own slack
+    /// variable, so that the penalty's products `λ_j·t_j` are of variables
+    /// ([`sicnav_ipm::Settings::mpcc_lift_sides`]). Without it the product `λ_j·g_j(x)`
+    /// is negative wherever `g_j` is violated, and the iteration-limited solves were seen
+    /// trading a violated lower level (stationarity off by ~1) for that penalty. Measured on
+    /// 2026-12-24 (docs/mpc.md): SICNav-CVG 242 → 59 iteration-limited solves in 500
+    /// episodes.
+    pub lift_pair_rows: bool,
 }
 
 impl Default for SolverOptions {
@@ -249,6 +257,7 @@ impl Default for SolverOptions {
             stall_iterations: 3,
             stall_tolerance: 1e-3,
             shift_duals: true,
+            lift_pair_rows: true,
         }
     }
 }
@@ -265,6 +274,7 @@ impl SolverOptions {
             stall_iterations: 0,
             stall_tolerance: 1e-3,
             shift_duals: false,
+            lift_pair_rows: false,
         }
     }
 }

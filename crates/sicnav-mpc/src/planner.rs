@@ -538,6 +538,7 @@ impl MpcPlanner {
             // the start's `y` is given, and no estimate is made either way.)
             least_squares_init_duals: false,
             mpcc_pair_duals: self.config.solver.complementarity_duals,
+            mpcc_lift_sides: self.config.solver.lift_pair_rows,
             ..Settings::default()
         }
     }

@@ -132,6 +132,62 @@ impl Planner for Iterations<'_> {
     }
 }
 
+/// Iterations of every solve and the solves that ended at the iteration limit.
+struct LimitCounter<'a> {
+    inner: &'a mut MpcPlanner,
+    iterations: usize,
+    at_limit: usize,
+}
+
+impl Planner for LimitCounter<'_> {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn reset(&mut self, first: &sicnav_sim::Observation) {
+        self.inner.reset(first);
+    }
+    fn plan(&mut self, o: &sicnav_sim::Observation) -> sicnav_sim::Action {
+        let a = self.inner.plan(o);
+        let r = self.inner.last_report();
+        self.iterations += r.iterations;
+        self.at_limit += usize::from(r.status == sicnav_ipm::Status::MaxIterations);
+        a
+    }
+}
+
+/// Lifting the lower level's primal rows into slack variables for the complementarity
+/// penalty (`SolverOptions::lift_pair_rows`) leaves fewer SICNav-CVG solves at the iteration
+/// limit and needs fewer iterations, with the same successes: corridor episodes 0..12 (3 → 1
+/// solves at the limit; over 500 release episodes 242 → 59).
+#[test]
+fn lifted_pair_rows_leave_fewer_solves_at_the_limit() {
+    let scenario = ScenarioConfig::reference();
+    let mut counts = Vec::new();
+    for lift in [false, true] {
+        let mut config = MpcConfig::sicnav_cvg();
+        config.solver.lift_pair_rows = lift;
+        config.time_budget = std::time::Duration::from_secs(5);
+        let mut planner = MpcPlanner::new("sicnav-cvg", config).unwrap();
+        let mut counter = LimitCounter {
+            inner: &mut planner,
+            iterations: 0,
+            at_limit: 0,
+        };
+        let mut successes = 0;
+        for seed in 0..12u64 {
+            let e = run_episode(&scenario, seed, &mut counter as &mut dyn Planner).unwrap();
+            successes += usize::from(e.metrics.success);
+        }
+        assert_eq!(successes, 12, "lift_pair_rows = {lift}");
+        counts.push((counter.iterations, counter.at_limit));
+    }
+    let ((it_off, lim_off), (it_on, lim_on)) = (counts[0], counts[1]);
+    assert!(
+        lim_on < lim_off && it_on < it_off,
+        "lifted: {it_on} iterations, {lim_on} at the limit; not lifted: {it_off}, {lim_off}"
+    );
+}
+
 /// Starting each warm-started solve with the previous plan's robot-row multipliers
 /// (`SolverOptions::shift_duals`) takes fewer iterations than starting them at zero, with
 /// the same outcome: MPC-CVMM, corridor episodes 0..4 (over 500 episodes of the release closed

@@ -158,6 +158,7 @@ fn build_pattern(
     pairs: &[ComplementarityPair],
     mixed: &[MixedComplementarity],
     mpcc: MpccStrategy,
+    lift: bool,
 ) -> Result<(KktPattern, Option<MpccStructure>), SolverError> {
     let (pattern, structure) = if pairs.is_empty() && mixed.is_empty() {
         let (jr, jc) = problem.jacobian_structure();
@@ -173,7 +174,7 @@ fn build_pattern(
         (pattern, None)
     } else {
         // The structure does not depend on the penalty / relaxation parameter.
-        let st = MpccStructure::new(problem, pairs, mixed)?;
+        let st = MpccStructure::new(problem, pairs, mixed, lift)?;
         let w = MpccNlp::new(problem, &st, mpcc, 1.0);
         let (jr, jc) = w.jacobian_structure();
         let (hr, hc) = w.hessian_structure();
@@ -202,8 +203,9 @@ pub struct Solver<P: Nlp> {
     /// The validated structure `kkt` was built for (the problem's, or its MPCC wrapper's);
     /// every solve uses it rather than asking the problem again.
     pattern: KktPattern,
-    /// The complementarity strategy `pattern` was built for (relaxation adds rows).
-    pattern_mpcc: MpccStrategy,
+    /// The complementarity strategy and side lifting `pattern` was built for (relaxation adds
+    /// rows, lifting variables).
+    pattern_mpcc: (MpccStrategy, bool),
     /// The structure of the MPCC wrapper, kept across solves while the bounds stay the same.
     mpcc_structure: Option<MpccStructure>,
     warm: Option<WarmStart>,
@@ -234,10 +236,16 @@ impl<P: Nlp> Solver<P> {
         settings.validate()?;
         let pairs = problem.complementarity_pairs();
         let mixed = problem.mixed_complementarity();
-        let (pattern, mpcc_structure) = build_pattern(&problem, &pairs, &mixed, settings.mpcc)?;
+        let (pattern, mpcc_structure) = build_pattern(
+            &problem,
+            &pairs,
+            &mixed,
+            settings.mpcc,
+            settings.mpcc_lift_sides,
+        )?;
         let kkt = make_backend(&pattern, &settings)?;
         Ok(Solver {
-            pattern_mpcc: settings.mpcc,
+            pattern_mpcc: (settings.mpcc, settings.mpcc_lift_sides),
             problem,
             settings,
             pairs,
@@ -323,16 +331,16 @@ impl<P: Nlp> Solver<P> {
         let t0 = Instant::now();
         let deadline = self.settings.time_limit.map(|d| t0 + d);
         let (n, m) = (self.problem.num_vars(), self.problem.num_cons());
-        if self.pattern_mpcc != self.settings.mpcc
-            && !(self.pairs.is_empty() && self.mixed.is_empty())
-        {
-            // The relaxation has rows the penalty has not: new structure, new backend.
+        let wanted = (self.settings.mpcc, self.settings.mpcc_lift_sides);
+        if self.pattern_mpcc != wanted && !(self.pairs.is_empty() && self.mixed.is_empty()) {
+            // The relaxation has rows the penalty has not, lifting has variables the
+            // unlifted wrapper has not: new structure, new backend.
             let (pattern, structure) =
-                build_pattern(&self.problem, &self.pairs, &self.mixed, self.settings.mpcc)?;
+                build_pattern(&self.problem, &self.pairs, &self.mixed, wanted.0, wanted.1)?;
             self.kkt = make_backend(&pattern, &self.settings)?;
             self.pattern = pattern;
             self.mpcc_structure = structure;
-            self.pattern_mpcc = self.settings.mpcc;
+            self.pattern_mpcc = wanted;
             self.perturbation = None;
         }
         let warm = self.warm.take();
@@ -377,8 +385,13 @@ impl<P: Nlp> Solver<P> {
             }
             // Reused while the bounds stay the same; put back after the outer loop.
             let structure = match self.mpcc_structure.take() {
-                Some(s) if s.matches(&self.problem) => s,
-                _ => MpccStructure::new(&self.problem, &self.pairs, &self.mixed)?,
+                Some(s) if s.matches(&self.problem, self.settings.mpcc_lift_sides) => s,
+                _ => MpccStructure::new(
+                    &self.problem,
+                    &self.pairs,
+                    &self.mixed,
+                    self.settings.mpcc_lift_sides,
+                )?,
             };
             let mut total: Option<Solution> = None;
             let mut outer = 0;

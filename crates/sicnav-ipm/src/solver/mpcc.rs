@@ -11,6 +11,14 @@
 //! appended, the free row becomes `c_i − w⁺ + w⁻ = 0`, and the pairs
 //! `(x_j − l) ⊥ w⁺`, `(u − x_j) ⊥ w⁻` join the others.
 //!
+//! With [`Settings::mpcc_lift_sides`](super::Settings::mpcc_lift_sides) (the default) every
+//! side that is a constraint row `c_i` with one finite bound `l` (or `u`) is then lifted: a
+//! variable `t ≥ 0` is appended, the row becomes the equality `c_i − t = l` (`c_i + t = u`),
+//! and the side becomes `t` (one variable per row, shared by the pairs that use the row). A
+//! product of a variable and a row value, `a·(c_i − l)`, is negative wherever the row is
+//! violated, so the penalty would reward that violation; `a·t` is positive at every
+//! interior point.
+//!
 //! Derivatives: `∇P = b∇a + a∇b` and `∇²P = ∇a∇bᵀ + ∇b∇aᵀ + b∇²a + a∇²b`; the cross terms get
 //! their own Hessian entries, the curvature of a constraint side is folded into that row's
 //! multiplier.
@@ -175,6 +183,11 @@ pub(crate) struct MpccStructure {
     m: usize,
     /// Mixed conditions `(j, i)`.
     mixed: Vec<(usize, usize)>,
+    /// Lifted constraint sides `(row i, sign, bound)`: variable `t_k = nb + 2·mixed + k ≥ 0`
+    /// with the row `c_i − sign·t_k = bound` in place of the side.
+    lifted: Vec<(usize, f64, f64)>,
+    /// Whether constraint sides were lifted (the lifted rows may be none).
+    lift: bool,
     base_jac: (Vec<usize>, Vec<usize>),
     base_hess_len: usize,
     /// For each base row: the Jacobian entries `(column, entry index)`.
@@ -211,6 +224,7 @@ impl MpccStructure {
         base: &dyn Nlp,
         pairs: &[ComplementarityPair],
         mixed: &[MixedComplementarity],
+        lift: bool,
     ) -> Result<Self, SolverError> {
         let (nb, m) = (base.num_vars(), base.num_cons());
         let n = nb + 2 * mixed.len();
@@ -244,6 +258,27 @@ impl MpccStructure {
             resolved.push((var(j, 1.0, xl[j]), var(nb + 2 * k, 1.0, 0.0)));
             resolved.push((var(j, -1.0, xu[j]), var(nb + 2 * k + 1, 1.0, 0.0)));
         }
+        let mut lifted: Vec<(usize, f64, f64)> = Vec::new();
+        if lift {
+            let first = nb + 2 * mixed.len();
+            let mut var_of_row = BTreeMap::new();
+            for (a, b) in resolved.iter_mut() {
+                for side in [a, b] {
+                    if let ComplementaritySide::Constraint(i) = side.side {
+                        let t = *var_of_row.entry(i).or_insert_with(|| {
+                            lifted.push((i, side.sign, side.bound));
+                            first + lifted.len() - 1
+                        });
+                        *side = Side {
+                            side: ComplementaritySide::Variable(t),
+                            sign: 1.0,
+                            bound: 0.0,
+                        };
+                    }
+                }
+            }
+        }
+        let n = n + lifted.len();
         let base_jac = base.jacobian_structure();
         let mut row_entries = vec![Vec::new(); m];
         for (k, (&r, &c)) in base_jac.0.iter().zip(&base_jac.1).enumerate() {
@@ -294,6 +329,8 @@ impl MpccStructure {
                 .iter()
                 .map(|mc| (mc.variable, mc.constraint))
                 .collect(),
+            lifted,
+            lift,
             base_hess_len: base.hessian_structure().0.len(),
             base_jac,
             row_entries,
@@ -304,10 +341,11 @@ impl MpccStructure {
         })
     }
 
-    /// Whether this structure still fits `base`: same sizes and bitwise the same bounds (the
-    /// structures of the callbacks are fixed for a solver's lifetime).
-    pub(crate) fn matches(&self, base: &dyn Nlp) -> bool {
-        if base.num_vars() != self.nb || base.num_cons() != self.m {
+    /// Whether this structure still fits `base` with lifting `lift`: same sizes, the same
+    /// lifting and bitwise the same bounds (the structures of the callbacks are fixed for a
+    /// solver's lifetime).
+    pub(crate) fn matches(&self, base: &dyn Nlp, lift: bool) -> bool {
+        if base.num_vars() != self.nb || base.num_cons() != self.m || self.lift != lift {
             return false;
         }
         let now = Bounds::of(base);
@@ -357,6 +395,10 @@ impl<'a> MpccNlp<'a> {
             let ci = if c[i].is_finite() { c[i] } else { 0.0 };
             x.push(ci.max(0.0));
             x.push((-ci).max(0.0));
+        }
+        for &(i, sign, bound) in &self.st.lifted {
+            let t = sign * (c[i] - bound);
+            x.push(if t.is_finite() { t.max(0.0) } else { 0.0 });
         }
     }
 
@@ -515,6 +557,10 @@ impl NlpCallbacks for MpccNlp<'_> {
         for (k, &(_, i)) in self.st.mixed.iter().enumerate() {
             c[i] += -x[self.st.nb + 2 * k] + x[self.st.nb + 2 * k + 1];
         }
+        let first = self.st.nb + 2 * self.st.mixed.len();
+        for (k, &(i, sign, _)) in self.st.lifted.iter().enumerate() {
+            c[i] -= sign * x[first + k];
+        }
         if self.relaxation() {
             for (k, p) in self.product_values(x).into_iter().enumerate() {
                 c[self.st.m + k] = p;
@@ -526,6 +572,11 @@ impl NlpCallbacks for MpccNlp<'_> {
         for (k, &(_, i)) in self.st.mixed.iter().enumerate() {
             r.extend([i, i]);
             c.extend([self.st.nb + 2 * k, self.st.nb + 2 * k + 1]);
+        }
+        let first = self.st.nb + 2 * self.st.mixed.len();
+        for (k, &(i, _, _)) in self.st.lifted.iter().enumerate() {
+            r.push(i);
+            c.push(first + k);
         }
         if self.relaxation() {
             for (k, cols) in self.st.product_cols.iter().enumerate() {
@@ -548,10 +599,14 @@ impl NlpCallbacks for MpccNlp<'_> {
             vals[nj + 2 * k] = -1.0;
             vals[nj + 2 * k + 1] = 1.0;
         }
+        let nl = nj + 2 * self.st.mixed.len();
+        for (k, &(_, sign, _)) in self.st.lifted.iter().enumerate() {
+            vals[nl + k] = -sign;
+        }
         if self.relaxation() {
             let mut grads: Vec<BTreeMap<usize, f64>> = vec![BTreeMap::new(); self.st.pairs.len()];
             self.product_gradients(x, |k, c, v| *grads[k].entry(c).or_insert(0.0) += v);
-            let mut pos = nj + 2 * self.st.mixed.len();
+            let mut pos = nj + 2 * self.st.mixed.len() + self.st.lifted.len();
             for (k, g) in grads.iter().enumerate() {
                 for &j in &self.st.product_cols[k] {
                     vals[pos] = g.get(&j).copied().unwrap_or(0.0);
@@ -635,6 +690,10 @@ impl Nlp for MpccNlp<'_> {
             lower[i] = 0.0;
             upper[i] = 0.0;
         }
+        for &(i, _, bound) in &self.st.lifted {
+            lower[i] = bound;
+            upper[i] = bound;
+        }
         for k in self.st.m..lower.len() {
             lower[k] = f64::NEG_INFINITY;
             upper[k] = self.param;
@@ -649,10 +708,106 @@ impl Nlp for MpccNlp<'_> {
             x[self.st.nb + 2 * k] = ci.max(0.0);
             x[self.st.nb + 2 * k + 1] = (-ci).max(0.0);
         }
+        let first = self.st.nb + 2 * self.st.mixed.len();
+        for (k, &(i, sign, bound)) in self.st.lifted.iter().enumerate() {
+            let t = sign * (c[i] - bound);
+            x[first + k] = if t.is_finite() { t.max(0.0) } else { 0.0 };
+        }
     }
     fn initial_duals(&self, y: &mut [f64]) -> bool {
         let m = self.st.m;
         y[m..].iter_mut().for_each(|v| *v = 0.0);
         self.base.initial_duals(&mut y[..m])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ampl::parse_model;
+    use crate::check::check_derivatives;
+    use crate::NlProblem;
+
+    /// `min (x − 2)² + (y − 1)²  s.t.  0 ≤ x ⊥ x + y − 1 ≥ 0`: one `variable ⊥ row` pair.
+    fn toy() -> NlProblem {
+        let f = parse_model(
+            "var x >= 0, := 0.5; var y := 0.5;
+             minimize f: (x - 2)^2 + (y - 1)^2;
+             s.t. c: 0 <= x complements x + y - 1 >= 0;",
+            None,
+        )
+        .unwrap();
+        NlProblem::new(&f).unwrap()
+    }
+
+    fn structure(p: &NlProblem, lift: bool) -> MpccStructure {
+        MpccStructure::new(
+            p,
+            &p.complementarity_pairs(),
+            &p.mixed_complementarity(),
+            lift,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn lifted_side_is_a_variable_of_an_equality_row() {
+        let p = toy();
+        let (off, on) = (structure(&p, false), structure(&p, true));
+        let w_off = MpccNlp::new(&p, &off, MpccStrategy::Penalty, 100.0);
+        let w_on = MpccNlp::new(&p, &on, MpccStrategy::Penalty, 100.0);
+        assert_eq!(w_off.num_vars(), 2);
+        assert_eq!(w_on.num_vars(), 3);
+        assert_eq!(w_on.num_cons(), w_off.num_cons());
+        let (mut lo, mut up) = (vec![0.0; 1], vec![0.0; 1]);
+        w_off.constraint_bounds(&mut lo, &mut up);
+        let bound = if lo[0].is_finite() { lo[0] } else { up[0] };
+        assert!(lo[0].is_finite() != up[0].is_finite(), "{lo:?} {up:?}");
+        w_on.constraint_bounds(&mut lo, &mut up);
+        assert_eq!((lo[0], up[0]), (bound, bound));
+        let (mut xl, mut xu) = (vec![0.0; 3], vec![0.0; 3]);
+        w_on.variable_bounds(&mut xl, &mut xu);
+        assert_eq!((xl[2], xu[2]), (0.0, f64::INFINITY));
+        // A base point extended by the side's value satisfies the lifted row exactly and has
+        // the unlifted objective.
+        let mut x = vec![0.5, 1.0];
+        w_on.extend_point(&mut x);
+        assert_eq!(x.len(), 3);
+        let mut c = vec![0.0; 1];
+        w_on.constraints(&x, &mut c);
+        assert!((c[0] - bound).abs() < 1e-15, "{c:?} {bound}");
+        assert!((w_on.objective(&x) - w_off.objective(&x[..2])).abs() < 1e-12);
+    }
+
+    #[test]
+    fn lifted_products_stay_positive_where_the_row_is_violated() {
+        let p = toy();
+        let (off, on) = (structure(&p, false), structure(&p, true));
+        let w_off = MpccNlp::new(&p, &off, MpccStrategy::Penalty, 100.0);
+        let w_on = MpccNlp::new(&p, &on, MpccStrategy::Penalty, 100.0);
+        // x + y − 1 = −1 (violated); the lifted slack is interior.
+        let (x_off, x_on) = (vec![0.5, -0.5], vec![0.5, -0.5, 0.1]);
+        assert!(w_off.product_values(&x_off)[0] < 0.0);
+        assert!(w_on.product_values(&x_on)[0] > 0.0);
+        // So the unlifted penalty rewards the violation: its objective is below f.
+        assert!(w_off.objective(&x_off) < p.objective(&x_off));
+        assert!(w_on.objective(&x_on) > p.objective(&x_off));
+    }
+
+    #[test]
+    fn lifted_wrapper_derivatives_agree_with_finite_differences() {
+        let p = toy();
+        for lift in [false, true] {
+            let st = structure(&p, lift);
+            for mode in [MpccStrategy::Penalty, MpccStrategy::Relaxation] {
+                let w = MpccNlp::new(&p, &st, mode, 7.0);
+                let x: Vec<f64> = [0.7, -0.3, 0.4][..w.num_vars()].to_vec();
+                let r = check_derivatives(&w, &x, 1e-6);
+                assert!(
+                    r.all_finite() && r.max_rel() < 1e-6,
+                    "lift {lift} {mode:?}: {r:?}"
+                );
+            }
+        }
     }
 }
