@@ -1029,3 +1029,32 @@ fn lifted_and_unlifted_pair_rows_reach_the_same_solution() {
         );
     }
 }
+
+/// `max_iter` bounds the whole solve of a complementarity problem, over all its outer solves:
+/// the relaxation toy needs several outer solves; capped below their total it stops within
+/// the cap (each outer solve used to get the full `max_iter`).
+#[test]
+fn iteration_limit_covers_all_outer_solves() {
+    let settings = Settings {
+        mpcc: MpccStrategy::Relaxation,
+        ..Settings::default()
+    };
+    let full = solve(scholtes_toy(), settings.clone());
+    assert!(full.info.mpcc_outer >= 2, "{:?}", full.info);
+    let cap = full.info.iterations - 1;
+    let capped = solve(
+        scholtes_toy(),
+        Settings {
+            max_iter: cap,
+            ..settings
+        },
+    );
+    assert!(
+        capped.info.iterations <= cap,
+        "{} iterations with max_iter = {cap} (uncapped: {} in {} outer solves)",
+        capped.info.iterations,
+        full.info.iterations,
+        full.info.mpcc_outer
+    );
+    assert!(!capped.status().is_solved() || capped.info.mpcc_outer < full.info.mpcc_outer);
+}

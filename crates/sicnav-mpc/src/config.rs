@@ -317,7 +317,8 @@ pub struct MpcConfig {
     pub goals: GoalModel,
     /// Wall-clock budget of one planning call (s).
     pub time_budget: Duration,
-    /// Interior-point iteration limit per solve.
+    /// Interior-point iteration limit per solve (over the complementarity penalty's outer
+    /// solves together, as the reference acados' 50 SQP iterations bound its whole solve).
     pub max_iterations: usize,
     /// Tolerances and warm-start settings of the solver.
     #[serde(default)]

@@ -428,10 +428,14 @@ impl<P: Nlp> Solver<P> {
                     let zu = start.zu.get_or_insert_with(|| vec![0.0; nw]);
                     w.add_pair_duals(&x, push, y, zl, zu);
                 }
+                // `max_iter` bounds the iterations of the whole solve, over all outer solves.
+                let used = total.as_ref().map_or(0, |t| t.info.iterations);
+                let mut run_settings = self.settings.clone();
+                run_settings.max_iter = self.settings.max_iter.saturating_sub(used).max(1);
                 let (out, stats) = run_once(
                     &w,
                     &self.pattern,
-                    &self.settings,
+                    &run_settings,
                     self.kkt.as_mut(),
                     &start,
                     self.record,
@@ -468,7 +472,8 @@ impl<P: Nlp> Solver<P> {
                 let done_ok = sol.info.status.is_solved() && viol <= self.settings.mpcc_tol;
                 let stop = done_ok
                     || !sol.info.status.is_solved()
-                    || outer >= self.settings.mpcc_max_outer.max(1);
+                    || outer >= self.settings.mpcc_max_outer.max(1)
+                    || sol.info.iterations >= self.settings.max_iter;
                 if stop {
                     if !done_ok && sol.info.status.is_solved() {
                         sol.info.status = Status::ComplementarityNotSatisfied;

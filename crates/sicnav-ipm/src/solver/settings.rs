@@ -69,7 +69,8 @@ pub struct Settings {
     /// The optimality error below which [`Settings::stall_iter`] applies (positive; only
     /// values above `tol` have an effect, since a run below `tol` has already stopped).
     pub stall_tol: f64,
-    /// Iteration limit.
+    /// Iteration limit of a solve: with complementarity pairs, of all the penalty /
+    /// relaxation outer solves together (until 2026-12-24 each outer solve had its own).
     pub max_iter: usize,
     /// Wall-clock deadline per solve; the best iterate found is returned with
     /// [`Status::MaxTime`](crate::solver::Status::MaxTime).
