@@ -438,11 +438,10 @@ fn a_changed_side_bound_is_seen_by_the_next_solve() {
     );
 }
 
-#[test]
-fn complementarity_with_a_constraint_side() {
-    // min (x0 − 2)² + (x1 − 1)²  s.t.  0 ≤ x0 ⊥ (x0 + x1 − 1) ≥ 0: at (2, 1) the row is 2 > 0
-    // so x0 must be 0: best is x0 = 0, x1 = 1 (row 0 ≥ 0 ✓), f = 4; or row = 0 with x0 free:
-    // x0 + x1 = 1 → min (x0−2)² + (x0)² → x0 = 1, x1 = 0, f = 2.
+/// `min (x0 − 2)² + (x1 − 1)²  s.t.  0 ≤ x0 ⊥ (x0 + x1 − 1) ≥ 0`, started at (½, ½): at
+/// (2, 1) the row is 2 > 0 so x0 must be 0: best is x0 = 0, x1 = 1 (row 0 ≥ 0 ✓), f = 4; or
+/// row = 0 with x0 free: x0 + x1 = 1 → min (x0−2)² + (x0)² → x0 = 1, x1 = 0, f = 2.
+fn constraint_side_toy() -> Toy {
     let mut p = Toy::new(&[2.0, 1.0]).row(&[(0, 1.0), (1, 1.0)], 1.0, f64::INFINITY);
     p.lower[0] = 0.0;
     p.x0 = vec![0.5, 0.5];
@@ -450,7 +449,12 @@ fn complementarity_with_a_constraint_side() {
         a: ComplementaritySide::Variable(0),
         b: ComplementaritySide::Constraint(0),
     }];
-    let s = solve(p, Settings::default());
+    p
+}
+
+#[test]
+fn complementarity_with_a_constraint_side() {
+    let s = solve(constraint_side_toy(), Settings::default());
     assert_eq!(s.status(), Status::Solved, "{:?}", s.info);
     assert!(
         (s.info.objective - 2.0).abs() < 1e-6,
@@ -851,10 +855,8 @@ fn least_squares_multipliers_survive_an_equality_row_eliminated_first() {
     }
 }
 
-/// `min (x₀ − 3)² + (x₁ − 2)²  s.t.  x₀ ≤ 1 (row),  x₁ ≥ 0,  x₁ ⊥ (1 − x₀)`, a lower level's
-/// `λ ⊥ g` in miniature, with the penalty `π = 100`, started at `(x₀, x₁)`, first-iteration
-/// dual infeasibility and the solution, with and without `mpcc_pair_duals`.
-fn pair_duals_toy(x0: [f64; 2], pair_duals: bool) -> (f64, sicnav_ipm::Solution) {
+/// `min (x₀ − 3)² + (x₁ − 2)²  s.t.  x₀ ≤ 1 (row),  x₁ ≥ 0,  x₁ ⊥ (1 − x₀)`, started at `x0`.
+fn upper_side_toy(x0: [f64; 2]) -> Toy {
     let mut p = Toy::new(&[3.0, 2.0]).row(&[(0, 1.0)], f64::NEG_INFINITY, 1.0);
     p.lower = vec![f64::NEG_INFINITY, 0.0];
     p.x0 = x0.to_vec();
@@ -862,6 +864,14 @@ fn pair_duals_toy(x0: [f64; 2], pair_duals: bool) -> (f64, sicnav_ipm::Solution)
         a: ComplementaritySide::Variable(1),
         b: ComplementaritySide::Constraint(0),
     }];
+    p
+}
+
+/// The problem of [`upper_side_toy`], a lower level's
+/// `λ ⊥ g` in miniature, with the penalty `π = 100`, started at `(x₀, x₁)`, first-iteration
+/// dual infeasibility and the solution, with and without `mpcc_pair_duals`.
+fn pair_duals_toy(x0: [f64; 2], pair_duals: bool) -> (f64, sicnav_ipm::Solution) {
+    let p = upper_side_toy(x0);
     let settings = Settings {
         mpcc_init: 100.0,
         mpcc_pair_duals: pair_duals,
@@ -970,28 +980,9 @@ fn stall_exit_returns_the_best_iterate() {
 /// solution: the toys with a `variable ⊥ row` pair end at the same point either way.
 #[test]
 fn lifted_and_unlifted_pair_rows_reach_the_same_solution() {
-    let constraint_side = || {
-        let mut p = Toy::new(&[2.0, 1.0]).row(&[(0, 1.0), (1, 1.0)], 1.0, f64::INFINITY);
-        p.lower[0] = 0.0;
-        p.x0 = vec![0.5, 0.5];
-        p.pairs = vec![ComplementarityPair {
-            a: ComplementaritySide::Variable(0),
-            b: ComplementaritySide::Constraint(0),
-        }];
-        p
-    };
-    let upper_side = || {
-        let mut p = Toy::new(&[3.0, 2.0]).row(&[(0, 1.0)], f64::NEG_INFINITY, 1.0);
-        p.lower = vec![f64::NEG_INFINITY, 0.0];
-        p.x0 = vec![0.5, 0.0];
-        p.pairs = vec![ComplementarityPair {
-            a: ComplementaritySide::Variable(1),
-            b: ComplementaritySide::Constraint(0),
-        }];
-        p
-    };
+    let upper_side = || upper_side_toy([0.5, 0.0]);
     for (name, make) in [
-        ("row ≥ 1", &constraint_side as &dyn Fn() -> Toy),
+        ("row ≥ 1", &constraint_side_toy as &dyn Fn() -> Toy),
         ("row ≤ 1", &upper_side),
     ] {
         let run = |lift: bool| {

@@ -246,8 +246,9 @@ pub struct SolverOptions {
 }
 
 impl Default for SolverOptions {
-    /// The measured choice of 2026-12-22 (docs/mpc.md): SICNav-CVG needs 14.0 instead of
-    /// 18.95 iterations per solve over 30 corridor episodes, with the same closed loop.
+    /// The measured choice of 2026-12-22 (docs/mpc.md: SICNav-CVG needs 14.0 instead of
+    /// 18.95 iterations per solve over 30 corridor episodes, with the same closed loop), with
+    /// the shifted multipliers and the lifted pair rows of 2026-12-24.
     fn default() -> Self {
         SolverOptions {
             tolerance: 1e-4,

@@ -109,37 +109,24 @@ fn mpc_cvmm_reaches_the_goal_in_the_corridor() {
     );
 }
 
-/// Counts the interior-point iterations of the warm-started (shifted-plan) solves.
-struct Iterations<'a> {
-    inner: &'a mut MpcPlanner,
+/// Interior-point iteration counts of a planner's solves.
+#[derive(Debug, Default, Clone, Copy)]
+struct IterationCounts {
+    /// Iterations of every solve.
+    all: usize,
+    /// Iterations of the warm-started (shifted-plan) solves.
     warm_started: usize,
-}
-
-impl Planner for Iterations<'_> {
-    fn name(&self) -> &str {
-        self.inner.name()
-    }
-    fn reset(&mut self, first: &sicnav_sim::Observation) {
-        self.inner.reset(first);
-    }
-    fn plan(&mut self, o: &sicnav_sim::Observation) -> sicnav_sim::Action {
-        let a = self.inner.plan(o);
-        let r = self.inner.last_report();
-        if r.shifted_start {
-            self.warm_started += r.iterations;
-        }
-        a
-    }
-}
-
-/// Iterations of every solve and the solves that ended at the iteration limit.
-struct LimitCounter<'a> {
-    inner: &'a mut MpcPlanner,
-    iterations: usize,
+    /// Solves that ended at the iteration limit.
     at_limit: usize,
 }
 
-impl Planner for LimitCounter<'_> {
+/// A planner that counts its solves' iterations.
+struct Counting<'a> {
+    inner: &'a mut MpcPlanner,
+    counts: IterationCounts,
+}
+
+impl Planner for Counting<'_> {
     fn name(&self) -> &str {
         self.inner.name()
     }
@@ -149,10 +136,36 @@ impl Planner for LimitCounter<'_> {
     fn plan(&mut self, o: &sicnav_sim::Observation) -> sicnav_sim::Action {
         let a = self.inner.plan(o);
         let r = self.inner.last_report();
-        self.iterations += r.iterations;
-        self.at_limit += usize::from(r.status == sicnav_ipm::Status::MaxIterations);
+        self.counts.all += r.iterations;
+        if r.shifted_start {
+            self.counts.warm_started += r.iterations;
+        }
+        self.counts.at_limit += usize::from(r.status == sicnav_ipm::Status::MaxIterations);
         a
     }
+}
+
+/// Corridor episodes `0..episodes` with planner `name` under `config` (its budget raised to
+/// `budget_s` so that no solve is cut by time): successes and iteration counts.
+fn corridor_counts(
+    name: &str,
+    mut config: MpcConfig,
+    budget_s: u64,
+    episodes: u64,
+) -> (usize, IterationCounts) {
+    config.time_budget = std::time::Duration::from_secs(budget_s);
+    let scenario = ScenarioConfig::reference();
+    let mut planner = MpcPlanner::new(name, config).unwrap();
+    let mut counting = Counting {
+        inner: &mut planner,
+        counts: IterationCounts::default(),
+    };
+    let mut successes = 0;
+    for seed in 0..episodes {
+        let e = run_episode(&scenario, seed, &mut counting as &mut dyn Planner).unwrap();
+        successes += usize::from(e.metrics.success);
+    }
+    (successes, counting.counts)
 }
 
 /// Lifting the lower level's primal rows into slack variables for the complementarity
@@ -161,30 +174,17 @@ impl Planner for LimitCounter<'_> {
 /// solves at the limit; over 500 release episodes 242 → 59).
 #[test]
 fn lifted_pair_rows_leave_fewer_solves_at_the_limit() {
-    let scenario = ScenarioConfig::reference();
-    let mut counts = Vec::new();
-    for lift in [false, true] {
+    let run = |lift: bool| {
         let mut config = MpcConfig::sicnav_cvg();
         config.solver.lift_pair_rows = lift;
-        config.time_budget = std::time::Duration::from_secs(5);
-        let mut planner = MpcPlanner::new("sicnav-cvg", config).unwrap();
-        let mut counter = LimitCounter {
-            inner: &mut planner,
-            iterations: 0,
-            at_limit: 0,
-        };
-        let mut successes = 0;
-        for seed in 0..12u64 {
-            let e = run_episode(&scenario, seed, &mut counter as &mut dyn Planner).unwrap();
-            successes += usize::from(e.metrics.success);
-        }
+        let (successes, counts) = corridor_counts("sicnav-cvg", config, 5, 12);
         assert_eq!(successes, 12, "lift_pair_rows = {lift}");
-        counts.push((counter.iterations, counter.at_limit));
-    }
-    let ((it_off, lim_off), (it_on, lim_on)) = (counts[0], counts[1]);
+        counts
+    };
+    let (off, on) = (run(false), run(true));
     assert!(
-        lim_on < lim_off && it_on < it_off,
-        "lifted: {it_on} iterations, {lim_on} at the limit; not lifted: {it_off}, {lim_off}"
+        on.at_limit < off.at_limit && on.all < off.all,
+        "lifted: {on:?}; not lifted: {off:?}"
     );
 }
 
@@ -194,30 +194,17 @@ fn lifted_pair_rows_leave_fewer_solves_at_the_limit() {
 /// loop 9.56 → 8.74 iterations per solve).
 #[test]
 fn shifted_duals_save_iterations() {
-    let scenario = ScenarioConfig::reference();
-    let mut totals = Vec::new();
-    for shift in [false, true] {
+    let run = |shift: bool| {
         let mut config = MpcConfig::reference();
         config.solver.shift_duals = shift;
-        config.time_budget = std::time::Duration::from_secs(2);
-        let mut planner = MpcPlanner::new("mpc-cvmm", config).unwrap();
-        let mut counter = Iterations {
-            inner: &mut planner,
-            warm_started: 0,
-        };
-        let mut successes = 0;
-        for seed in 0..4u64 {
-            let e = run_episode(&scenario, seed, &mut counter as &mut dyn Planner).unwrap();
-            successes += usize::from(e.metrics.success);
-        }
+        let (successes, counts) = corridor_counts("mpc-cvmm", config, 2, 4);
         assert_eq!(successes, 4, "shift_duals = {shift}");
-        totals.push(counter.warm_started);
-    }
+        counts.warm_started
+    };
+    let (off, on) = (run(false), run(true));
     assert!(
-        totals[1] < totals[0],
-        "iterations of the warm-started solves: {} with the shifted duals, {} without",
-        totals[1],
-        totals[0]
+        on < off,
+        "iterations of the warm-started solves: {on} with the shifted duals, {off} without"
     );
 }
 
