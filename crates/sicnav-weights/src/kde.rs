@@ -154,8 +154,8 @@ fn step_scores(
             *m += v / n as f64;
         }
     }
-    // C/b² (row-major, summed over the points in order), then the jitter.
-    let mut cov = vec![0.0; dim * dim];
+    // C/b² (summed over the points in order), then the jitter.
+    let mut m = Matrix::zeros(dim, dim);
     if n > 1 {
         let scale = 1.0 / ((n - 1) as f64 * b * b);
         let mut dev = vec![0.0; dim];
@@ -164,15 +164,11 @@ fn step_scores(
                 *d = xr - mr;
             }
             for (r, &dr) in dev.iter().enumerate() {
-                for (e, &dc) in cov[r * dim..(r + 1) * dim].iter_mut().zip(&dev) {
-                    *e += dr * dc * scale;
+                for (c, &dc) in dev.iter().enumerate() {
+                    m.add(r, c, dr * dc * scale);
                 }
             }
         }
-    }
-    let mut m = Matrix::zeros(dim, dim);
-    for (k, v) in cov.into_iter().enumerate() {
-        m.set(k / dim, k % dim, v);
     }
     for r in 0..dim {
         m.add(r, r, jitter);
@@ -217,17 +213,12 @@ fn step_scores(
 fn kernel_sums(y: &[f64], n: usize, dim: usize) -> Vec<f64> {
     const NEGLIGIBLE: f64 = 38.0;
     const CUTOFF: f64 = 2.0 * NEGLIGIBLE;
-    let mut sums = vec![1.0f64; n];
     if dim == 0 {
-        // No coordinates (an empty crowd): every pair is at distance 0 and counts with 1.
-        for i in 0..n {
-            for j in i + 1..n {
-                sums[i] += 1.0;
-                sums[j] += 1.0;
-            }
-        }
-        return sums;
+        // No coordinates (an empty crowd): every pair is at distance 0 and counts with 1, so
+        // every sum is n (exact in floating point).
+        return vec![n as f64; n];
     }
+    let mut sums = vec![1.0f64; n];
     if n < 2 {
         return sums;
     }

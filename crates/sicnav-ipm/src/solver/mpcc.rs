@@ -341,6 +341,12 @@ impl MpccStructure {
         })
     }
 
+    /// Index of the first lifted side's variable (after the base variables and the mixed
+    /// splits).
+    fn first_lifted(&self) -> usize {
+        self.nb + 2 * self.mixed.len()
+    }
+
     /// Whether this structure still fits `base` with lifting `lift`: same sizes, the same
     /// lifting and bitwise the same bounds (the structures of the callbacks are fixed for a
     /// solver's lifetime).
@@ -389,16 +395,26 @@ impl<'a> MpccNlp<'a> {
             x.resize(self.st.n, 0.0);
             return;
         }
+        x.resize(self.st.n, 0.0);
+        self.fill_appended(x);
+    }
+
+    /// The appended variables at the base point `x[..nb]`, from its constraint values: the
+    /// split `w⁺ = max(c_i, 0)`, `w⁻ = max(−c_i, 0)` of each mixed condition and each lifted
+    /// side's `t = max(sign·(c_i − bound), 0)` (0 where `c_i` is not finite).
+    fn fill_appended(&self, x: &mut [f64]) {
+        let nb = self.st.nb;
         let mut c = vec![0.0; self.st.m];
-        self.base.constraints(x, &mut c);
-        for &(_, i) in &self.st.mixed {
-            let ci = if c[i].is_finite() { c[i] } else { 0.0 };
-            x.push(ci.max(0.0));
-            x.push((-ci).max(0.0));
+        self.base.constraints(&x[..nb], &mut c);
+        let finite = |v: f64| if v.is_finite() { v } else { 0.0 };
+        for (k, &(_, i)) in self.st.mixed.iter().enumerate() {
+            let ci = finite(c[i]);
+            x[nb + 2 * k] = ci.max(0.0);
+            x[nb + 2 * k + 1] = (-ci).max(0.0);
         }
-        for &(i, sign, bound) in &self.st.lifted {
-            let t = sign * (c[i] - bound);
-            x.push(if t.is_finite() { t.max(0.0) } else { 0.0 });
+        let first = self.st.first_lifted();
+        for (k, &(i, sign, bound)) in self.st.lifted.iter().enumerate() {
+            x[first + k] = finite(sign * (c[i] - bound)).max(0.0);
         }
     }
 
@@ -557,7 +573,7 @@ impl NlpCallbacks for MpccNlp<'_> {
         for (k, &(_, i)) in self.st.mixed.iter().enumerate() {
             c[i] += -x[self.st.nb + 2 * k] + x[self.st.nb + 2 * k + 1];
         }
-        let first = self.st.nb + 2 * self.st.mixed.len();
+        let first = self.st.first_lifted();
         for (k, &(i, sign, _)) in self.st.lifted.iter().enumerate() {
             c[i] -= sign * x[first + k];
         }
@@ -573,7 +589,7 @@ impl NlpCallbacks for MpccNlp<'_> {
             r.extend([i, i]);
             c.extend([self.st.nb + 2 * k, self.st.nb + 2 * k + 1]);
         }
-        let first = self.st.nb + 2 * self.st.mixed.len();
+        let first = self.st.first_lifted();
         for (k, &(i, _, _)) in self.st.lifted.iter().enumerate() {
             r.push(i);
             c.push(first + k);
@@ -701,18 +717,7 @@ impl Nlp for MpccNlp<'_> {
     }
     fn initial_point(&self, x: &mut [f64]) {
         self.base.initial_point(&mut x[..self.st.nb]);
-        let mut c = vec![0.0; self.st.m];
-        self.base.constraints(&x[..self.st.nb], &mut c);
-        for (k, &(_, i)) in self.st.mixed.iter().enumerate() {
-            let ci = if c[i].is_finite() { c[i] } else { 0.0 };
-            x[self.st.nb + 2 * k] = ci.max(0.0);
-            x[self.st.nb + 2 * k + 1] = (-ci).max(0.0);
-        }
-        let first = self.st.nb + 2 * self.st.mixed.len();
-        for (k, &(i, sign, bound)) in self.st.lifted.iter().enumerate() {
-            let t = sign * (c[i] - bound);
-            x[first + k] = if t.is_finite() { t.max(0.0) } else { 0.0 };
-        }
+        self.fill_appended(x);
     }
     fn initial_duals(&self, y: &mut [f64]) -> bool {
         let m = self.st.m;
