@@ -13,7 +13,9 @@
 //! Run: `cargo bench --bench mpc_step`. With `MPC_BENCH_OLD_SOLVER=1` every preset uses
 //! `SolverOptions::before_2026_12_22()` (tolerance 1e-6, bound push 1e-3, no pair duals), and
 //! with `MPC_BENCH_NO_LIFT=1` `SolverOptions::lift_pair_rows` is off, for A/B runs of the same
-//! binary (each run records its own planner's episodes).
+//! binary, and with `MPC_BENCH_ORCA_COLD=1` the first solve of each episode starts from the
+//! ORCA-robot rollout instead of the single-level plan (`SolverOptions::cold_start`). Each
+//! run records its own planner's episodes.
 
 use std::time::Instant;
 
@@ -95,12 +97,16 @@ fn bench(c: &mut Criterion) {
     ];
     let old_solver = std::env::var_os("MPC_BENCH_OLD_SOLVER").is_some();
     let no_lift = std::env::var_os("MPC_BENCH_NO_LIFT").is_some();
+    let orca_cold = std::env::var_os("MPC_BENCH_ORCA_COLD").is_some();
     for (name, mut config) in presets {
         if old_solver {
             config.solver = sicnav::mpc::SolverOptions::before_2026_12_22();
         }
         if no_lift {
             config.solver.lift_pair_rows = false;
+        }
+        if orca_cold {
+            config.solver.cold_start = sicnav::mpc::ColdStart::OrcaRollout;
         }
         let label = format!("{name}/n{}", config.horizon);
         let Ok(mut planner) = MpcPlanner::new(name, config) else {

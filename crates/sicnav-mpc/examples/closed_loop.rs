@@ -142,6 +142,12 @@ fn main() {
     if let Ok(p) = std::env::var("LIFT") {
         config.solver.lift_pair_rows = p != "0";
     }
+    if let Ok(p) = std::env::var("COLD_START") {
+        config.solver.cold_start = match p.as_str() {
+            "orca" => sicnav_mpc::ColdStart::OrcaRollout,
+            _ => sicnav_mpc::ColdStart::SingleLevel,
+        };
+    }
     set_from_env(&mut config.max_iterations, "MAX_ITER");
     if let Some(ms) = env("BUDGET_MS") {
         config.time_budget = std::time::Duration::from_millis(ms);

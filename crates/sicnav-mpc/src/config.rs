@@ -204,6 +204,22 @@ impl Default for OrcaModel {
     }
 }
 
+/// How a solve without a previous plan to shift is started (an episode's first solve, or one
+/// after a fallback).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ColdStart {
+    /// The controls of the ORCA-as-robot policy rolled out over the horizon (§1.10).
+    OrcaRollout,
+    /// The plan of the single-level MPC with constant-velocity humans (the MPC-CVMM problem
+    /// of the same configuration), itself started from the ORCA rollout. Only the bilevel
+    /// model ([`HumanModel::OrcaKkt`]) uses it; for the others it is the ORCA rollout.
+    /// Measured on 2026-12-24 (docs/mpc.md): SICNav-CVG at `N = 8` ends 5 instead of 20 of
+    /// 40 episodes' first solves at the iteration limit (38 → 21 iterations on average).
+    #[default]
+    SingleLevel,
+}
+
 /// How each MPC solve is started and when it stops (sicnav-ipm settings the planner sets;
 /// the reference acados stops at 1e-3 on every residual, §1.9).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -243,6 +259,8 @@ pub struct SolverOptions {
     /// 2026-12-24 (docs/mpc.md): SICNav-CVG 242 → 59 iteration-limited solves in 500
     /// episodes.
     pub lift_pair_rows: bool,
+    /// How a solve without a previous plan is started.
+    pub cold_start: ColdStart,
 }
 
 impl Default for SolverOptions {
@@ -259,6 +277,7 @@ impl Default for SolverOptions {
             stall_tolerance: 1e-3,
             shift_duals: true,
             lift_pair_rows: true,
+            cold_start: ColdStart::SingleLevel,
         }
     }
 }
@@ -276,6 +295,7 @@ impl SolverOptions {
             stall_tolerance: 1e-3,
             shift_duals: false,
             lift_pair_rows: false,
+            cold_start: ColdStart::OrcaRollout,
         }
     }
 }

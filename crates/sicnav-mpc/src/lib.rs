@@ -33,6 +33,7 @@ mod rows;
 mod sample_rows;
 #[cfg(test)]
 mod sample_tests;
+mod single_level_start;
 mod static_line;
 #[cfg(test)]
 mod test_support;
@@ -40,7 +41,7 @@ mod verify;
 mod warm_start;
 
 pub use config::{
-    GoalModel, HumanModel, MpcConfig, OrcaModel, SampleModel, SolverOptions, Weights,
+    ColdStart, GoalModel, HumanModel, MpcConfig, OrcaModel, SampleModel, SolverOptions, Weights,
 };
 pub use error::MpcError;
 pub use planner::{Decision, MpcPlanner, StepReport};

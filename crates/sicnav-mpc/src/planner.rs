@@ -39,11 +39,12 @@ use sicnav_weights::{
     WeightForm,
 };
 
-use crate::config::{GoalModel, HumanModel, MpcConfig, SampleModel};
+use crate::config::{ColdStart, GoalModel, HumanModel, MpcConfig, SampleModel};
 use crate::error::MpcError;
 use crate::problem::{Layout, MpcData, MpcProblem, SampleGoals, NX};
+use crate::single_level_start::SingleLevelStart;
 use crate::verify::{verify_lower_level, LowerLevelCheck};
-use crate::warm_start::{roll_out_humans, shifted_robot_duals};
+use crate::warm_start::{shifted_robot_duals, start_from_controls};
 
 /// Which option produced the applied action.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -76,8 +77,12 @@ pub struct StepReport {
     pub time: f64,
     /// Time in the solver (s).
     pub solve_time: f64,
-    /// Whether the warm start was the shifted previous plan (else the ORCA rollout).
+    /// Whether the warm start was the shifted previous plan (else a cold start,
+    /// [`SolverOptions::cold_start`](crate::SolverOptions)).
     pub shifted_start: bool,
+    /// Interior-point iterations of the cold start's single-level solve (0 if none ran or it
+    /// was not used: [`ColdStart::SingleLevel`](crate::ColdStart)).
+    pub cold_start_iterations: usize,
     /// Outer (penalty) solves of the complementarity loop.
     pub outer: usize,
     /// Solver time (s) in function evaluations, Hessian evaluations, KKT factorisations and
@@ -130,6 +135,9 @@ pub struct MpcPlanner {
     /// Whether `predictor` was supplied by the user (else the built-in noisy constant
     /// velocity, re-seeded at every episode).
     custom_predictor: bool,
+    /// The single-level problem of the cold start ([`ColdStart::SingleLevel`]), made at the
+    /// first cold start of the bilevel model.
+    single_level: Option<SingleLevelStart>,
 }
 
 impl std::fmt::Debug for MpcPlanner {
@@ -172,6 +180,7 @@ impl MpcPlanner {
             report: StepReport::default(),
             predictor: Self::default_predictor(&config),
             custom_predictor: false,
+            single_level: None,
             config,
         }
     }
@@ -394,6 +403,34 @@ impl MpcPlanner {
         }
     }
 
+    /// The controls of a start without a previous plan ([`SolverOptions::cold_start`]): the
+    /// ORCA-robot rollout, or with [`ColdStart::SingleLevel`] and the bilevel model the plan
+    /// of the single-level MPC started from it (the rollout if that solve is not usable).
+    ///
+    /// [`SolverOptions::cold_start`]: crate::SolverOptions
+    fn cold_start(&mut self, obs: &Observation, t0: Instant) -> Vec<[f64; 2]> {
+        let rollout = self.orca_rollout(obs);
+        if self.config.solver.cold_start != ColdStart::SingleLevel
+            || self.config.human_model != HumanModel::OrcaKkt
+        {
+            return rollout;
+        }
+        let remaining = self.config.time_budget.as_secs_f64() - t0.elapsed().as_secs_f64();
+        let settings = self.settings(remaining);
+        let data = self.cvg_data(obs);
+        let max_violation = self.config.acceptance_violation;
+        let single = self
+            .single_level
+            .get_or_insert_with(|| SingleLevelStart::new(&self.config));
+        match single.solve(data, &rollout, settings, max_violation) {
+            Some(plan) => {
+                self.report.cold_start_iterations = plan.iterations;
+                plan.controls
+            }
+            None => rollout,
+        }
+    }
+
     /// Controls of the ORCA-robot policy over the horizon, on constant-velocity humans.
     fn orca_rollout(&mut self, obs: &Observation) -> Vec<[f64; 2]> {
         let dt = self.config.dt;
@@ -434,50 +471,6 @@ impl MpcPlanner {
             o.time += dt;
         }
         controls
-    }
-
-    /// A full start vector from controls: states by the exact dynamics, humans by their own
-    /// lower-level QPs (ORCA-KKT model), slacks at the rows' violations. Returns the vector
-    /// and the number of failed lower-level QPs.
-    fn start_from_controls(
-        &self,
-        problem: &MpcProblem,
-        controls: &[[f64; 2]],
-    ) -> (Vec<f64>, usize) {
-        let l = problem.layout();
-        let dt = self.config.dt;
-        let mut z = vec![0.0; l.num_vars()];
-        let mut x = problem.data().initial;
-        for (k, u) in controls.iter().enumerate() {
-            let (v, w) = (u[0], u[1]);
-            let (sn, cs) = (w * dt).sin_cos();
-            let s1 = x[2] * cs + x[3] * sn;
-            let c1 = x[3] * cs - x[2] * sn;
-            let next = [
-                x[0] + dt * v * c1,
-                x[1] + dt * v * s1,
-                s1,
-                c1,
-                v,
-                w,
-                (v - x[4]) / dt,
-                (w - x[5]) / dt,
-            ];
-            z[l.control(k)] = v;
-            z[l.control(k) + 1] = w;
-            z[l.state_after(k)..l.state_after(k) + NX].copy_from_slice(&next);
-            x = next;
-        }
-        let failed = roll_out_humans(problem, &mut z);
-        // Slacks: the row values (without slack) where positive, plus a margin.
-        let h = problem.row_values_without_slacks(&z);
-        let per = l.rows_per_stage();
-        for k in 0..l.horizon {
-            for i in 0..2 + l.humans + l.walls {
-                z[l.slacks(k) + i] = h[k * per + NX + i].max(0.0) + 1e-3;
-            }
-        }
-        (z, failed)
     }
 
     fn brake(&self, obs: &Observation) -> Action {
@@ -576,12 +569,12 @@ impl MpcPlanner {
         // The ORCA-robot rollout (N QPs) only when there is no previous plan to shift.
         let controls = match shifted {
             Some(u) => u,
-            None => self.orca_rollout(obs),
+            None => self.cold_start(obs, t0),
         };
         let Some(solver) = self.solver.as_ref() else {
             return Err(MpcError::Solver("no solver".into()));
         };
-        let (start, failed) = self.start_from_controls(solver.problem(), &controls);
+        let (start, failed) = start_from_controls(solver.problem(), &controls);
         self.report.warm_start_failures = failed;
         let start_cost = sicnav_ipm::NlpCallbacks::objective(solver.problem(), &start);
         // The deadline counts the prediction and the warm start already spent.
@@ -674,6 +667,9 @@ impl Planner for MpcPlanner {
         self.previous = None;
         if let Some(solver) = self.solver.as_mut() {
             solver.forget_history();
+        }
+        if let Some(s) = self.single_level.as_mut() {
+            s.forget_history();
         }
         if !self.custom_predictor {
             self.predictor = Self::default_predictor(&self.config);

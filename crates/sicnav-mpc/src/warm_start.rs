@@ -8,7 +8,7 @@
 use crate::kkt::PA;
 use crate::lower_level::solve_lower_level;
 use crate::lower_level_ipm::solve_lower_level_ipm;
-use crate::problem::{Layout, MpcProblem};
+use crate::problem::{Layout, MpcProblem, NX};
 
 /// Starting multipliers for the next solve from the previous solution's `y` (all rows, the
 /// reported sign), shifted by one stage like its controls: the robot rows of stage `k`
@@ -26,6 +26,49 @@ pub(crate) fn shifted_robot_duals(layout: &Layout, y: &[f64]) -> Option<Vec<f64>
         out[k * per..(k + 1) * per].copy_from_slice(&y[from * per..(from + 1) * per]);
     }
     Some(out)
+}
+
+/// A full start vector from controls: states by the exact dynamics, humans by their own
+/// lower-level QPs (ORCA-KKT model), slacks at the rows' violations. Returns the vector
+/// and the number of failed lower-level QPs.
+pub(crate) fn start_from_controls(
+    problem: &MpcProblem,
+    controls: &[[f64; 2]],
+) -> (Vec<f64>, usize) {
+    let l = problem.layout();
+    let dt = problem.config().dt;
+    let mut z = vec![0.0; l.num_vars()];
+    let mut x = problem.data().initial;
+    for (k, u) in controls.iter().enumerate() {
+        let (v, w) = (u[0], u[1]);
+        let (sn, cs) = (w * dt).sin_cos();
+        let s1 = x[2] * cs + x[3] * sn;
+        let c1 = x[3] * cs - x[2] * sn;
+        let next = [
+            x[0] + dt * v * c1,
+            x[1] + dt * v * s1,
+            s1,
+            c1,
+            v,
+            w,
+            (v - x[4]) / dt,
+            (w - x[5]) / dt,
+        ];
+        z[l.control(k)] = v;
+        z[l.control(k) + 1] = w;
+        z[l.state_after(k)..l.state_after(k) + NX].copy_from_slice(&next);
+        x = next;
+    }
+    let failed = roll_out_humans(problem, &mut z);
+    // Slacks: the row values (without slack) where positive, plus a margin.
+    let h = problem.row_values_without_slacks(&z);
+    let per = l.rows_per_stage();
+    for k in 0..l.horizon {
+        for i in 0..2 + l.humans + l.walls {
+            z[l.slacks(k) + i] = h[k * per + NX + i].max(0.0) + 1e-3;
+        }
+    }
+    (z, failed)
 }
 
 /// Fills `p_{i,k+1}, v_i, ξ_i, ξ2_i, λ_i` of every stage of `z` (whose robot states must

@@ -5,7 +5,7 @@ mod common;
 use common::first_observation;
 
 use sicnav_ipm::{check_derivatives, Nlp, NlpCallbacks};
-use sicnav_mpc::{Decision, MpcConfig, MpcData, MpcPlanner, MpcProblem};
+use sicnav_mpc::{ColdStart, Decision, MpcConfig, MpcData, MpcPlanner, MpcProblem};
 use sicnav_sim::{run_episode, Planner, ScenarioConfig};
 
 fn data(n: usize) -> MpcData {
@@ -186,6 +186,50 @@ fn lifted_pair_rows_leave_fewer_solves_at_the_limit() {
         on.at_limit < off.at_limit && on.all < off.all,
         "lifted: {on:?}; not lifted: {off:?}"
     );
+}
+
+/// Starting a solve without a previous plan from the single-level MPC's plan
+/// (`ColdStart::SingleLevel`) instead of the ORCA-robot rollout takes fewer iterations and
+/// leaves fewer solves at the iteration limit: the first solves of corridor episodes 0..10 of
+/// SICNav-CVG at `N = 8` (over 40 release episodes 20 → 5 at the limit, 38 → 21 iterations on
+/// average). The single-level solve's own iterations are reported, and only the bilevel model
+/// runs it.
+#[test]
+fn single_level_cold_start_saves_first_solve_iterations() {
+    let first_solves = |cold: ColdStart| {
+        let mut config = MpcConfig::sicnav_cvg();
+        config.horizon = 8;
+        config.solver.cold_start = cold;
+        config.time_budget = std::time::Duration::from_secs(5);
+        let mut planner = MpcPlanner::new("sicnav-cvg", config).unwrap();
+        let mut counts = IterationCounts::default();
+        let mut single_level = 0;
+        for seed in 0..10 {
+            let o = first_observation(seed);
+            planner.reset(&o);
+            planner.plan(&o);
+            let r = planner.last_report();
+            assert!(!r.shifted_start);
+            counts.all += r.iterations;
+            counts.at_limit += usize::from(r.status == sicnav_ipm::Status::MaxIterations);
+            single_level += r.cold_start_iterations;
+        }
+        (counts, single_level)
+    };
+    let (orca, none) = first_solves(ColdStart::OrcaRollout);
+    let (single, used) = first_solves(ColdStart::SingleLevel);
+    assert_eq!(none, 0);
+    assert!(used >= 10, "single-level iterations {used}");
+    assert!(
+        single.all < orca.all && single.at_limit < orca.at_limit,
+        "single-level start: {single:?}; ORCA rollout: {orca:?}"
+    );
+    // MPC-CVMM is the single-level problem itself: no second solve.
+    let o = first_observation(0);
+    let mut cvmm = MpcPlanner::new("mpc-cvmm", MpcConfig::reference()).unwrap();
+    cvmm.reset(&o);
+    cvmm.plan(&o);
+    assert_eq!(cvmm.last_report().cold_start_iterations, 0);
 }
 
 /// Starting each warm-started solve with the previous plan's robot-row multipliers
