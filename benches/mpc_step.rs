@@ -15,7 +15,8 @@
 //! with `MPC_BENCH_NO_LIFT=1` `SolverOptions::lift_pair_rows` is off, for A/B runs of the same
 //! binary, and with `MPC_BENCH_ORCA_COLD=1` the first solve of each episode starts from the
 //! ORCA-robot rollout instead of the single-level plan (`SolverOptions::cold_start`). Each
-//! run records its own planner's episodes.
+//! run records its own planner's episodes (10; `MPC_BENCH_EPISODES=30` records 30, whose p99
+//! is less a matter of single episodes).
 
 use std::time::Instant;
 
@@ -70,7 +71,16 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 fn bench(c: &mut Criterion) {
     let quick =
         std::env::args().any(|a| a == "--test") || !std::env::args().any(|a| a == "--bench");
-    let episodes = if quick { 1 } else { 10 };
+    // `MPC_BENCH_EPISODES`: more recorded episodes for a p99 that is not just the second
+    // slowest of ~120 calls.
+    let episodes = if quick {
+        1
+    } else {
+        std::env::var("MPC_BENCH_EPISODES")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(10)
+    };
     let mut group = c.benchmark_group("mpc_step");
     let presets: [(&str, MpcConfig); 7] = [
         ("mpc-cvmm", MpcConfig::reference()),
