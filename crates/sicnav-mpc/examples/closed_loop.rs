@@ -261,6 +261,26 @@ fn main() {
             max,
             ver.iter().filter(|&&e| e > 1e-3).count()
         );
+        // The same check per solver status of the accepted solutions.
+        let mut by_status = std::collections::BTreeMap::<String, Vec<f64>>::new();
+        for x in r {
+            if let Some(v) = x.verification {
+                by_status
+                    .entry(format!("{:?}", x.status))
+                    .or_default()
+                    .push(v.max_velocity_error);
+            }
+        }
+        for (status, v) in by_status {
+            println!(
+                "  {status}: {} checked, median {:.2e} p99 {:.2e} max {:.2e}, {} above 1e-3",
+                v.len(),
+                percentile(&mut v.clone(), 0.5),
+                percentile(&mut v.clone(), 0.99),
+                percentile(&mut v.clone(), 1.0),
+                v.iter().filter(|&&e| e > 1e-3).count()
+            );
+        }
     }
     if let Some(path) = record {
         let mut f = std::fs::File::create(&path).expect("record file");
