@@ -630,13 +630,8 @@ impl MpcPlanner {
         self.report.complementarity = complementarity;
         let cost = sicnav_ipm::NlpCallbacks::objective(problem, &sol.x);
         self.report.costs = [start_cost, cost];
-        let usable = matches!(
-            sol.status(),
-            Status::Solved
-                | Status::SolvedToAcceptableLevel
-                | Status::MaxIterations
-                | Status::MaxTime
-        ) || (lower && sol.status() == Status::ComplementarityNotSatisfied);
+        let usable = usable_status(sol.status())
+            || (lower && sol.status() == Status::ComplementarityNotSatisfied);
         let finite = sol.x.iter().all(|v| v.is_finite());
         let kkt_ok = !lower
             || (complementarity <= m.acceptance_complementarity
@@ -651,6 +646,15 @@ impl MpcPlanner {
             used: 0,
         }))
     }
+}
+
+/// The solver statuses whose solution the acceptance test of §1.9 may keep: solved,
+/// acceptable, or stopped by the iteration or time limit (its best iterate).
+pub(crate) fn usable_status(status: Status) -> bool {
+    matches!(
+        status,
+        Status::Solved | Status::SolvedToAcceptableLevel | Status::MaxIterations | Status::MaxTime
+    )
 }
 
 impl Planner for MpcPlanner {

@@ -8,9 +8,10 @@
 //! Measured on 2026-12-24 (docs/mpc.md): at `N = 8` the first solve of the SICNav-CVG corridor
 //! episodes ends at the iteration limit in 5 of 40 episodes instead of 20.
 
-use sicnav_ipm::{Settings, Solver, Status, WarmStart};
+use sicnav_ipm::{Settings, Solver, WarmStart};
 
 use crate::config::{GoalModel, HumanModel, MpcConfig};
+use crate::planner::usable_status;
 use crate::problem::{Layout, MpcData, MpcProblem};
 use crate::warm_start::start_from_controls;
 
@@ -91,15 +92,8 @@ impl SingleLevelStart {
             })
             .ok()?;
         let sol = solver.solve().ok()?;
-        let usable = matches!(
-            sol.status(),
-            Status::Solved
-                | Status::SolvedToAcceptableLevel
-                | Status::MaxIterations
-                | Status::MaxTime
-        );
         let problem = solver.problem();
-        if !usable
+        if !usable_status(sol.status())
             || !sol.x.iter().all(|v| v.is_finite())
             || problem.max_violation(&sol.x) > max_violation
         {
