@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release -p sicnav-mpc --example closed_loop -- [planner] [episodes] [record.json]`
 //! (defaults `sicnav-cvg`, 10; env `FIRST=i` starts at episode i; `VERIFY`, `PENALTY`, `CTOL`,
-//! `SLACK_Z`, `SLACK_LIN`, `GOAL_H`, `HUMAN_VMAX`, `TURN_RATE`, `TRO_COST` (the T-RO cost), `HORIZON` (N), `MAX_ITER`, `BUDGET_MS`, `OLD_SOLVER` (the solver options before 2026-12-22), `SOLVER_TOL`, `WS_PUSH`, `WS_MU`, `STALL_ITER`, `STALL_TOL`, `PAIR_DUALS=0|1`, `SHIFT_DUALS=0|1`, `LIFT=0|1`, `TRACE=i` change the configuration or print episode i). With a third argument the observations are written there
+//! `SLACK_Z`, `SLACK_LIN`, `GOAL_H`, `HUMAN_VMAX`, `TURN_RATE`, `TRO_COST` (the T-RO cost), `HORIZON` (N), `MAX_ITER`, `BUDGET_MS`, `OLD_SOLVER` (the solver options before 2026-12-22), `SOLVER_TOL`, `WS_PUSH`, `WS_MU`, `STALL_ITER`, `STALL_TOL`, `PAIR_DUALS=0|1`, `SHIFT_DUALS=0|1`, `LIFT=0|1`, `COLD_START=orca|single`, `TRACE=i` change the configuration or print episode i). With a third argument the observations are written there
 //! (one JSON line each: robot, goal, humans, walls) for offline solve-time measurements.
 
 use std::io::Write;
@@ -145,7 +145,8 @@ fn main() {
     if let Ok(p) = std::env::var("COLD_START") {
         config.solver.cold_start = match p.as_str() {
             "orca" => sicnav_mpc::ColdStart::OrcaRollout,
-            _ => sicnav_mpc::ColdStart::SingleLevel,
+            "single" => sicnav_mpc::ColdStart::SingleLevel,
+            _ => panic!("COLD_START: {p:?} is neither orca nor single"),
         };
     }
     set_from_env(&mut config.max_iterations, "MAX_ITER");

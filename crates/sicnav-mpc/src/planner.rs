@@ -7,8 +7,10 @@
 //!    [`MpcConfig::bug_compatible_initial_state`]).
 //! 2. Warm start: the previous solution's controls shifted by one stage (last control
 //!    repeated) and rolled out exactly through the dynamics; without an accepted previous
-//!    solution, a rollout of the ORCA-as-robot policy ([`OrcaRobot`]) over the horizon on the
-//!    predicted humans. Slacks start at the rows' violations. With the ORCA-KKT model the
+//!    solution, a cold start ([`SolverOptions::cold_start`](crate::SolverOptions)): a
+//!    rollout of the ORCA-as-robot policy ([`OrcaRobot`]) over the horizon on the predicted
+//!    humans, and with the bilevel model by default the plan of the single-level MPC started
+//!    from it ([`crate::single_level_start`]). Slacks start at the rows' violations. With the ORCA-KKT model the
 //!    humans are rolled forward along that robot trajectory with their own lower-level QPs
 //!    ([`crate::warm_start`]). With the shifted plan, the multipliers of its robot rows are
 //!    shifted the same way ([`SolverOptions::shift_duals`](crate::SolverOptions)).
@@ -566,7 +568,8 @@ impl MpcPlanner {
             u
         });
         self.report.shifted_start = shifted.is_some();
-        // The ORCA-robot rollout (N QPs) only when there is no previous plan to shift.
+        // The cold start (the ORCA-robot rollout, N QPs, and possibly the single-level solve)
+        // only when there is no previous plan to shift.
         let controls = match shifted {
             Some(u) => u,
             None => self.cold_start(obs, t0),

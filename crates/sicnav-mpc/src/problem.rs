@@ -881,7 +881,7 @@ impl MpcProblem {
     }
 
     /// The lower-level relaxations `(ξ, ξ2)` of human `i` at stage `k` in the solution `z`
-    /// (spec §1.4). The transcription eliminates them ([`crate::kkt`]'s docs):
+    /// (spec §1.4). The transcription eliminates them (the `kkt` module's docs):
     /// `σξ = Σ_{agent j} λ_j / 200` and `σξ2 = λ_acc / 100`, with `σ` the
     /// `orca_ksi_scaling`. `None` without the lower level or for `k`, `i` out of range.
     pub fn relaxations(&self, z: &[f64], k: usize, i: usize) -> Option<(f64, f64)> {

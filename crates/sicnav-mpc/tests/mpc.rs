@@ -120,6 +120,17 @@ struct IterationCounts {
     at_limit: usize,
 }
 
+impl IterationCounts {
+    /// Counts the solve of `r`.
+    fn add(&mut self, r: &sicnav_mpc::StepReport) {
+        self.all += r.iterations;
+        if r.shifted_start {
+            self.warm_started += r.iterations;
+        }
+        self.at_limit += usize::from(r.status == sicnav_ipm::Status::MaxIterations);
+    }
+}
+
 /// A planner that counts its solves' iterations.
 struct Counting<'a> {
     inner: &'a mut MpcPlanner,
@@ -135,12 +146,7 @@ impl Planner for Counting<'_> {
     }
     fn plan(&mut self, o: &sicnav_sim::Observation) -> sicnav_sim::Action {
         let a = self.inner.plan(o);
-        let r = self.inner.last_report();
-        self.counts.all += r.iterations;
-        if r.shifted_start {
-            self.counts.warm_started += r.iterations;
-        }
-        self.counts.at_limit += usize::from(r.status == sicnav_ipm::Status::MaxIterations);
+        self.counts.add(self.inner.last_report());
         a
     }
 }
@@ -210,8 +216,7 @@ fn single_level_cold_start_saves_first_solve_iterations() {
             planner.plan(&o);
             let r = planner.last_report();
             assert!(!r.shifted_start);
-            counts.all += r.iterations;
-            counts.at_limit += usize::from(r.status == sicnav_ipm::Status::MaxIterations);
+            counts.add(r);
             single_level += r.cold_start_iterations;
         }
         (counts, single_level)
