@@ -12,6 +12,38 @@
 
 use sicnav_orca::{det, Line, Real, Vector2};
 
+/// Which vertices the legs start from ([`static_segment_line`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Legs {
+    /// Both legs from the first vertex (the segment seen obliquely past its first end).
+    First,
+    /// Both legs from the second vertex.
+    Second,
+    /// The left leg from the first vertex, the right leg from the second.
+    Both,
+}
+
+/// The formula that gives the line ([`static_segment_line`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Branch {
+    /// Collision with the first vertex: a line through the origin.
+    CollisionFirst,
+    /// Collision with the second vertex.
+    CollisionSecond,
+    /// Collision with the segment's interior.
+    CollisionSegment,
+    /// Projection on the left cut-off circle.
+    LeftCircle(Legs),
+    /// Projection on the right cut-off circle.
+    RightCircle(Legs),
+    /// Projection on the cut-off segment.
+    CutoffSegment(Legs),
+    /// Projection on the left leg.
+    LeftLeg(Legs),
+    /// Projection on the right leg.
+    RightLeg(Legs),
+}
+
 /// The ORCA half-plane of an agent at `position` with current velocity `velocity` and radius
 /// `radius` induced by the segment `[a, b]`, with `inv_tau = 1/τ_obst` (full responsibility).
 ///
@@ -19,6 +51,13 @@ use sicnav_orca::{det, Line, Real, Vector2};
 /// * Collision (a vertex or the interior within `radius`): a line through the origin.
 /// * Otherwise the legs (from the nearer vertex alone when viewed obliquely), the cut-off
 ///   circles and the cut-off segment, chosen by RVO2's `t`, `t_left`, `t_right` tests.
+///
+/// The tests read only values, so they are made once in `f64` ([`classify`]); the scalar `T`
+/// then evaluates only the chosen formula ([`build`]) with the same operations in the same
+/// order as the full evaluation, so the value and, on [`sicnav_orca::Dual2`], the derivatives
+/// are those of running every intermediate on `T` (tested against that evaluation). This
+/// matters for the jets: most intermediates (both legs, the three projection distances) are
+/// not part of the line.
 pub fn static_segment_line<T: Real>(
     position: Vector2<T>,
     velocity: Vector2<T>,
@@ -27,120 +66,166 @@ pub fn static_segment_line<T: Real>(
     radius: f64,
     inv_tau: f64,
 ) -> Line<T> {
-    let c = |p: [f64; 2]| Vector2::new(T::from_f64(p[0]), T::from_f64(p[1]));
-    let (mut p1, mut p2) = (c(a), c(b));
-    if det(p1 - p2, p1 - position) >= T::ZERO {
+    let value = |v: Vector2<T>| Vector2::new(v.x.to_f64(), v.y.to_f64());
+    let (swap, branch) = classify(value(position), value(velocity), a, b, radius, inv_tau);
+    let (a, b) = if swap { (b, a) } else { (a, b) };
+    build(position, velocity, a, b, radius, inv_tau, branch)
+}
+
+/// The end-point order (`true`: `b` is the first vertex) and the branch of the line, on values.
+fn classify(
+    position: Vector2<f64>,
+    velocity: Vector2<f64>,
+    a: [f64; 2],
+    b: [f64; 2],
+    radius: f64,
+    inv_tau: f64,
+) -> (bool, Branch) {
+    let (mut p1, mut p2) = (Vector2::new(a[0], a[1]), Vector2::new(b[0], b[1]));
+    let swap = det(p1 - p2, p1 - position) >= 0.0;
+    if swap {
         std::mem::swap(&mut p1, &mut p2);
     }
-    let radius = T::from_f64(radius);
-    let inv_tau = T::from_f64(inv_tau);
     let rel1 = p1 - position;
     let rel2 = p2 - position;
     let obstacle_vector = p2 - p1;
-    let seg_dir = obstacle_vector.normalize();
     let dist_sq1 = rel1.abs_sq();
     let dist_sq2 = rel2.abs_sq();
     let radius_sq = radius * radius;
     let s = (-rel1).dot(obstacle_vector) / obstacle_vector.abs_sq();
     let dist_sq_line = (-rel1 - obstacle_vector.scale(s)).abs_sq();
 
-    // Collisions: a line through the origin.
-    if s < T::ZERO && dist_sq1 <= radius_sq {
-        return Line::new(Vector2::ZERO, Vector2::new(-rel1.y, rel1.x).normalize());
+    if s < 0.0 && dist_sq1 <= radius_sq {
+        return (swap, Branch::CollisionFirst);
     }
-    if s > T::ONE && dist_sq2 <= radius_sq {
-        return Line::new(Vector2::ZERO, Vector2::new(-rel2.y, rel2.x).normalize());
+    if s > 1.0 && dist_sq2 <= radius_sq {
+        return (swap, Branch::CollisionSecond);
     }
-    if s >= T::ZERO && s < T::ONE && dist_sq_line <= radius_sq {
-        return Line::new(Vector2::ZERO, -seg_dir);
+    if s >= 0.0 && s < 1.0 && dist_sq_line <= radius_sq {
+        return (swap, Branch::CollisionSegment);
     }
-
-    // Legs.
-    let left = |rel: Vector2<T>, leg: T, d2: T| {
-        Vector2::new(rel.x * leg - rel.y * radius, rel.x * radius + rel.y * leg).div_scalar(d2)
+    let legs = if s < 0.0 && dist_sq_line <= radius_sq {
+        Legs::First
+    } else if s > 1.0 && dist_sq_line <= radius_sq {
+        Legs::Second
+    } else {
+        Legs::Both
     };
-    let right = |rel: Vector2<T>, leg: T, d2: T| {
-        Vector2::new(rel.x * leg + rel.y * radius, -rel.x * radius + rel.y * leg).div_scalar(d2)
-    };
-    let (left_leg, right_leg, left_rel, right_rel, single) =
-        if s < T::ZERO && dist_sq_line <= radius_sq {
-            let leg = (dist_sq1 - radius_sq).sqrt();
-            (
-                left(rel1, leg, dist_sq1),
-                right(rel1, leg, dist_sq1),
-                rel1,
-                rel1,
-                true,
-            )
-        } else if s > T::ONE && dist_sq_line <= radius_sq {
-            let leg = (dist_sq2 - radius_sq).sqrt();
-            (
-                left(rel2, leg, dist_sq2),
-                right(rel2, leg, dist_sq2),
-                rel2,
-                rel2,
-                true,
-            )
-        } else {
-            let leg1 = (dist_sq1 - radius_sq).sqrt();
-            let leg2 = (dist_sq2 - radius_sq).sqrt();
-            (
-                left(rel1, leg1, dist_sq1),
-                right(rel2, leg2, dist_sq2),
-                rel1,
-                rel2,
-                false,
-            )
-        };
-
+    let single = legs != Legs::Both;
+    let (left_leg, right_leg, left_rel, right_rel) = leg_vectors(rel1, rel2, radius, legs);
     let left_cutoff = left_rel.scale(inv_tau);
     let right_cutoff = right_rel.scale(inv_tau);
     let cutoff_vec = right_cutoff - left_cutoff;
     let t = if single {
-        T::HALF
+        0.5
     } else {
         (velocity - left_cutoff).dot(cutoff_vec) / cutoff_vec.abs_sq()
     };
     let t_left = (velocity - left_cutoff).dot(left_leg);
     let t_right = (velocity - right_cutoff).dot(right_leg);
-    let r_scaled = radius * inv_tau;
+    if (t < 0.0 && t_left < 0.0) || (single && t_left < 0.0 && t_right < 0.0) {
+        return (swap, Branch::LeftCircle(legs));
+    }
+    if t > 1.0 && t_right < 0.0 {
+        return (swap, Branch::RightCircle(legs));
+    }
+    let dist_sq_cutoff = if t < 0.0 || t > 1.0 || single {
+        f64::INFINITY
+    } else {
+        (velocity - (left_cutoff + cutoff_vec.scale(t))).abs_sq()
+    };
+    let dist_sq_left = if t_left < 0.0 {
+        f64::INFINITY
+    } else {
+        (velocity - (left_cutoff + left_leg.scale(t_left))).abs_sq()
+    };
+    let dist_sq_right = if t_right < 0.0 {
+        f64::INFINITY
+    } else {
+        (velocity - (right_cutoff + right_leg.scale(t_right))).abs_sq()
+    };
+    let branch = if dist_sq_cutoff <= dist_sq_left && dist_sq_cutoff <= dist_sq_right {
+        Branch::CutoffSegment(legs)
+    } else if dist_sq_left <= dist_sq_right {
+        Branch::LeftLeg(legs)
+    } else {
+        Branch::RightLeg(legs)
+    };
+    (swap, branch)
+}
+
+/// The left leg, the right leg and the vertices (relative to the agent) they start from.
+fn leg_vectors<T: Real>(
+    rel1: Vector2<T>,
+    rel2: Vector2<T>,
+    radius: f64,
+    legs: Legs,
+) -> (Vector2<T>, Vector2<T>, Vector2<T>, Vector2<T>) {
+    let (left_rel, right_rel) = leg_vertices(rel1, rel2, legs);
+    let radius = T::from_f64(radius);
+    (
+        left_leg(left_rel, radius),
+        right_leg(right_rel, radius),
+        left_rel,
+        right_rel,
+    )
+}
+
+/// The vertices (relative to the agent) of the left and the right leg.
+fn leg_vertices<T: Real>(
+    rel1: Vector2<T>,
+    rel2: Vector2<T>,
+    legs: Legs,
+) -> (Vector2<T>, Vector2<T>) {
+    match legs {
+        Legs::First => (rel1, rel1),
+        Legs::Second => (rel2, rel2),
+        Legs::Both => (rel1, rel2),
+    }
+}
+
+/// The left leg direction from the vertex `rel`: `(rel·l − rel⊥·r)/‖rel‖²`, `l = √(‖rel‖² − r²)`.
+fn left_leg<T: Real>(rel: Vector2<T>, radius: T) -> Vector2<T> {
+    let d2 = rel.abs_sq();
+    let leg = (d2 - radius * radius).sqrt();
+    Vector2::new(rel.x * leg - rel.y * radius, rel.x * radius + rel.y * leg).div_scalar(d2)
+}
+
+/// The right leg direction from the vertex `rel` (the mirror image of [`left_leg`]).
+fn right_leg<T: Real>(rel: Vector2<T>, radius: T) -> Vector2<T> {
+    let d2 = rel.abs_sq();
+    let leg = (d2 - radius * radius).sqrt();
+    Vector2::new(rel.x * leg + rel.y * radius, -rel.x * radius + rel.y * leg).div_scalar(d2)
+}
+
+/// The line of `branch`, evaluated on `T` (the end points already in order).
+fn build<T: Real>(
+    position: Vector2<T>,
+    velocity: Vector2<T>,
+    a: [f64; 2],
+    b: [f64; 2],
+    radius: f64,
+    inv_tau: f64,
+    branch: Branch,
+) -> Line<T> {
+    let c = |p: [f64; 2]| Vector2::new(T::from_f64(p[0]), T::from_f64(p[1]));
+    let (p1, p2) = (c(a), c(b));
+    let rel1 = p1 - position;
+    let rel2 = p2 - position;
+    // The segment's direction is data: computed on values, it has no derivatives.
+    let seg_dir = {
+        let ov = Vector2::new(b[0] - a[0], b[1] - a[1]).normalize();
+        Vector2::new(T::from_f64(ov.x), T::from_f64(ov.y))
+    };
+    let r_scaled = T::from_f64(radius) * T::from_f64(inv_tau);
+    let inv_tau = T::from_f64(inv_tau);
     let unit_or = |w: Vector2<T>, fallback: Vector2<T>| {
         let u = w.normalize();
         if u.is_finite() {
             u
         } else {
-            fallback
+            fallback.normalize()
         }
-    };
-
-    if (t < T::ZERO && t_left < T::ZERO) || (single && t_left < T::ZERO && t_right < T::ZERO) {
-        let unit_w = unit_or(velocity - left_cutoff, (-left_rel).normalize());
-        return Line::new(
-            left_cutoff + unit_w.scale(r_scaled),
-            Vector2::new(unit_w.y, -unit_w.x),
-        );
-    }
-    if t > T::ONE && t_right < T::ZERO {
-        let unit_w = unit_or(velocity - right_cutoff, (-right_rel).normalize());
-        return Line::new(
-            right_cutoff + unit_w.scale(r_scaled),
-            Vector2::new(unit_w.y, -unit_w.x),
-        );
-    }
-    let dist_sq_cutoff = if t < T::ZERO || t > T::ONE || single {
-        T::INFINITY
-    } else {
-        (velocity - (left_cutoff + cutoff_vec.scale(t))).abs_sq()
-    };
-    let dist_sq_left = if t_left < T::ZERO {
-        T::INFINITY
-    } else {
-        (velocity - (left_cutoff + left_leg.scale(t_left))).abs_sq()
-    };
-    let dist_sq_right = if t_right < T::ZERO {
-        T::INFINITY
-    } else {
-        (velocity - (right_cutoff + right_leg.scale(t_right))).abs_sq()
     };
     let on = |cutoff: Vector2<T>, direction: Vector2<T>| {
         Line::new(
@@ -148,18 +233,198 @@ pub fn static_segment_line<T: Real>(
             direction,
         )
     };
-    if dist_sq_cutoff <= dist_sq_left && dist_sq_cutoff <= dist_sq_right {
-        on(left_cutoff, -seg_dir)
-    } else if dist_sq_left <= dist_sq_right {
-        on(left_cutoff, left_leg)
-    } else {
-        on(right_cutoff, -right_leg)
+    match branch {
+        Branch::CollisionFirst => {
+            Line::new(Vector2::ZERO, Vector2::new(-rel1.y, rel1.x).normalize())
+        }
+        Branch::CollisionSecond => {
+            Line::new(Vector2::ZERO, Vector2::new(-rel2.y, rel2.x).normalize())
+        }
+        Branch::CollisionSegment => Line::new(Vector2::ZERO, -seg_dir),
+        Branch::LeftCircle(legs) => {
+            let (left_rel, _) = leg_vertices(rel1, rel2, legs);
+            let left_cutoff = left_rel.scale(inv_tau);
+            let unit_w = unit_or(velocity - left_cutoff, -left_rel);
+            Line::new(
+                left_cutoff + unit_w.scale(r_scaled),
+                Vector2::new(unit_w.y, -unit_w.x),
+            )
+        }
+        Branch::RightCircle(legs) => {
+            let (_, right_rel) = leg_vertices(rel1, rel2, legs);
+            let right_cutoff = right_rel.scale(inv_tau);
+            let unit_w = unit_or(velocity - right_cutoff, -right_rel);
+            Line::new(
+                right_cutoff + unit_w.scale(r_scaled),
+                Vector2::new(unit_w.y, -unit_w.x),
+            )
+        }
+        Branch::CutoffSegment(legs) => {
+            let (left_rel, _) = leg_vertices(rel1, rel2, legs);
+            on(left_rel.scale(inv_tau), -seg_dir)
+        }
+        Branch::LeftLeg(legs) => {
+            let (left_rel, _) = leg_vertices(rel1, rel2, legs);
+            on(
+                left_rel.scale(inv_tau),
+                left_leg(left_rel, T::from_f64(radius)),
+            )
+        }
+        Branch::RightLeg(legs) => {
+            let (_, right_rel) = leg_vertices(rel1, rel2, legs);
+            on(
+                right_rel.scale(inv_tau),
+                -right_leg(right_rel, T::from_f64(radius)),
+            )
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use sicnav_orca::Dual2;
+
+    /// The line with every intermediate evaluated on `T` (the implementation before the
+    /// branch was chosen on values), the reference of the tests below.
+    #[allow(clippy::too_many_lines)]
+    fn full_evaluation<T: Real>(
+        position: Vector2<T>,
+        velocity: Vector2<T>,
+        a: [f64; 2],
+        b: [f64; 2],
+        radius: f64,
+        inv_tau: f64,
+    ) -> Line<T> {
+        let c = |p: [f64; 2]| Vector2::new(T::from_f64(p[0]), T::from_f64(p[1]));
+        let (mut p1, mut p2) = (c(a), c(b));
+        if det(p1 - p2, p1 - position) >= T::ZERO {
+            std::mem::swap(&mut p1, &mut p2);
+        }
+        let radius = T::from_f64(radius);
+        let inv_tau = T::from_f64(inv_tau);
+        let rel1 = p1 - position;
+        let rel2 = p2 - position;
+        let obstacle_vector = p2 - p1;
+        let seg_dir = obstacle_vector.normalize();
+        let dist_sq1 = rel1.abs_sq();
+        let dist_sq2 = rel2.abs_sq();
+        let radius_sq = radius * radius;
+        let s = (-rel1).dot(obstacle_vector) / obstacle_vector.abs_sq();
+        let dist_sq_line = (-rel1 - obstacle_vector.scale(s)).abs_sq();
+
+        // Collisions: a line through the origin.
+        if s < T::ZERO && dist_sq1 <= radius_sq {
+            return Line::new(Vector2::ZERO, Vector2::new(-rel1.y, rel1.x).normalize());
+        }
+        if s > T::ONE && dist_sq2 <= radius_sq {
+            return Line::new(Vector2::ZERO, Vector2::new(-rel2.y, rel2.x).normalize());
+        }
+        if s >= T::ZERO && s < T::ONE && dist_sq_line <= radius_sq {
+            return Line::new(Vector2::ZERO, -seg_dir);
+        }
+
+        // Legs.
+        let left = |rel: Vector2<T>, leg: T, d2: T| {
+            Vector2::new(rel.x * leg - rel.y * radius, rel.x * radius + rel.y * leg).div_scalar(d2)
+        };
+        let right = |rel: Vector2<T>, leg: T, d2: T| {
+            Vector2::new(rel.x * leg + rel.y * radius, -rel.x * radius + rel.y * leg).div_scalar(d2)
+        };
+        let (left_leg, right_leg, left_rel, right_rel, single) =
+            if s < T::ZERO && dist_sq_line <= radius_sq {
+                let leg = (dist_sq1 - radius_sq).sqrt();
+                (
+                    left(rel1, leg, dist_sq1),
+                    right(rel1, leg, dist_sq1),
+                    rel1,
+                    rel1,
+                    true,
+                )
+            } else if s > T::ONE && dist_sq_line <= radius_sq {
+                let leg = (dist_sq2 - radius_sq).sqrt();
+                (
+                    left(rel2, leg, dist_sq2),
+                    right(rel2, leg, dist_sq2),
+                    rel2,
+                    rel2,
+                    true,
+                )
+            } else {
+                let leg1 = (dist_sq1 - radius_sq).sqrt();
+                let leg2 = (dist_sq2 - radius_sq).sqrt();
+                (
+                    left(rel1, leg1, dist_sq1),
+                    right(rel2, leg2, dist_sq2),
+                    rel1,
+                    rel2,
+                    false,
+                )
+            };
+
+        let left_cutoff = left_rel.scale(inv_tau);
+        let right_cutoff = right_rel.scale(inv_tau);
+        let cutoff_vec = right_cutoff - left_cutoff;
+        let t = if single {
+            T::HALF
+        } else {
+            (velocity - left_cutoff).dot(cutoff_vec) / cutoff_vec.abs_sq()
+        };
+        let t_left = (velocity - left_cutoff).dot(left_leg);
+        let t_right = (velocity - right_cutoff).dot(right_leg);
+        let r_scaled = radius * inv_tau;
+        let unit_or = |w: Vector2<T>, fallback: Vector2<T>| {
+            let u = w.normalize();
+            if u.is_finite() {
+                u
+            } else {
+                fallback
+            }
+        };
+
+        if (t < T::ZERO && t_left < T::ZERO) || (single && t_left < T::ZERO && t_right < T::ZERO) {
+            let unit_w = unit_or(velocity - left_cutoff, (-left_rel).normalize());
+            return Line::new(
+                left_cutoff + unit_w.scale(r_scaled),
+                Vector2::new(unit_w.y, -unit_w.x),
+            );
+        }
+        if t > T::ONE && t_right < T::ZERO {
+            let unit_w = unit_or(velocity - right_cutoff, (-right_rel).normalize());
+            return Line::new(
+                right_cutoff + unit_w.scale(r_scaled),
+                Vector2::new(unit_w.y, -unit_w.x),
+            );
+        }
+        let dist_sq_cutoff = if t < T::ZERO || t > T::ONE || single {
+            T::INFINITY
+        } else {
+            (velocity - (left_cutoff + cutoff_vec.scale(t))).abs_sq()
+        };
+        let dist_sq_left = if t_left < T::ZERO {
+            T::INFINITY
+        } else {
+            (velocity - (left_cutoff + left_leg.scale(t_left))).abs_sq()
+        };
+        let dist_sq_right = if t_right < T::ZERO {
+            T::INFINITY
+        } else {
+            (velocity - (right_cutoff + right_leg.scale(t_right))).abs_sq()
+        };
+        let on = |cutoff: Vector2<T>, direction: Vector2<T>| {
+            Line::new(
+                cutoff + Vector2::new(-direction.y, direction.x).scale(r_scaled),
+                direction,
+            )
+        };
+        if dist_sq_cutoff <= dist_sq_left && dist_sq_cutoff <= dist_sq_right {
+            on(left_cutoff, -seg_dir)
+        } else if dist_sq_left <= dist_sq_right {
+            on(left_cutoff, left_leg)
+        } else {
+            on(right_cutoff, -right_leg)
+        }
+    }
     use sicnav_orca::{obstacle_lines, ObstacleAgent, ObstacleSet};
 
     fn v(x: f64, y: f64) -> Vector2<f64> {
@@ -220,5 +485,98 @@ mod tests {
             }
         }
         assert!(compared >= 3);
+    }
+
+    /// Equal (bit for bit up to the sign of zero) or both NaN.
+    fn same(p: f64, q: f64) -> bool {
+        p == q || (p.is_nan() && q.is_nan())
+    }
+
+    /// The branch-first evaluation gives the full evaluation's value and jets, bit for bit,
+    /// over a grid of positions and velocities around a wall (every branch is visited).
+    #[test]
+    fn branch_first_evaluation_matches_the_full_one() {
+        let walls = [
+            ([0.875, -3.0], [0.875, 3.0]),
+            ([-0.875, 3.0], [-0.875, -3.0]),
+            ([-1.0, 0.4], [1.2, 0.9]),
+        ];
+        let mut branches = std::collections::BTreeSet::new();
+        let mut cases = 0;
+        for (a, b) in walls {
+            for i in 0..25 {
+                for j in 0..21 {
+                    for k in 0..12 {
+                        let px = -1.2 + 0.1 * i as f64;
+                        let py = -4.0 + 0.4 * j as f64;
+                        let ang = k as f64 * 0.55;
+                        let speed = 0.2 + 0.15 * k as f64;
+                        let (vx, vy) = (speed * ang.cos(), speed * ang.sin());
+                        let pos = v(px, py);
+                        let vel = v(vx, vy);
+                        let (_, branch) = classify(pos, vel, a, b, 0.26, 1.0 / 1.5);
+                        branches.insert(format!("{branch:?}"));
+                        let fast = static_segment_line(pos, vel, a, b, 0.26, 1.0 / 1.5);
+                        let full = full_evaluation(pos, vel, a, b, 0.26, 1.0 / 1.5);
+                        for (x, y) in [
+                            (fast.point.x, full.point.x),
+                            (fast.point.y, full.point.y),
+                            (fast.direction.x, full.direction.x),
+                            (fast.direction.y, full.direction.y),
+                        ] {
+                            assert!(same(x, y), "{px} {py} {vx} {vy} {branch:?}: {x} vs {y}");
+                        }
+                        let th = [px, py, vx, vy];
+                        let d: [Dual2<4>; 4] = std::array::from_fn(|n| Dual2::variable(th[n], n));
+                        let dp = Vector2::new(d[0], d[1]);
+                        let dv = Vector2::new(d[2], d[3]);
+                        let fast = static_segment_line(dp, dv, a, b, 0.26, 1.0 / 1.5);
+                        let full = full_evaluation(dp, dv, a, b, 0.26, 1.0 / 1.5);
+                        for (x, y) in [
+                            (fast.point.x, full.point.x),
+                            (fast.point.y, full.point.y),
+                            (fast.direction.x, full.direction.x),
+                            (fast.direction.y, full.direction.y),
+                        ] {
+                            let close =
+                                |p: f64, q: f64| p == q || (p - q).abs() <= 1e-12 * (1.0 + q.abs());
+                            assert!(same(x.re, y.re), "{branch:?}: {} vs {}", x.re, y.re);
+                            for n in 0..4 {
+                                assert!(
+                                    same(x.du[n], y.du[n]),
+                                    "{branch:?} du: {:?} vs {:?}",
+                                    x.du,
+                                    y.du
+                                );
+                                for m in 0..4 {
+                                    assert!(same(x.hess[n][m], y.hess[n][m]), "{branch:?} hess");
+                                }
+                            }
+                        }
+                        cases += 1;
+                    }
+                }
+            }
+        }
+        assert!(cases > 10_000);
+        // Every branch is visited (a single-vertex view has no cut-off segment).
+        let expected = [
+            "CollisionFirst",
+            "CollisionSecond",
+            "CollisionSegment",
+            "CutoffSegment(Both)",
+            "LeftCircle(Both)",
+            "LeftCircle(First)",
+            "LeftCircle(Second)",
+            "LeftLeg(Both)",
+            "LeftLeg(First)",
+            "LeftLeg(Second)",
+            "RightCircle(Both)",
+            "RightLeg(Both)",
+            "RightLeg(First)",
+            "RightLeg(Second)",
+        ];
+        let visited: Vec<&str> = branches.iter().map(String::as_str).collect();
+        assert_eq!(visited, expected);
     }
 }
