@@ -101,7 +101,7 @@ fn classify(
     if s > 1.0 && dist_sq2 <= radius_sq {
         return (swap, Branch::CollisionSecond);
     }
-    if s >= 0.0 && s < 1.0 && dist_sq_line <= radius_sq {
+    if (0.0..1.0).contains(&s) && dist_sq_line <= radius_sq {
         return (swap, Branch::CollisionSegment);
     }
     let legs = if s < 0.0 && dist_sq_line <= radius_sq {
@@ -129,6 +129,8 @@ fn classify(
     if t > 1.0 && t_right < 0.0 {
         return (swap, Branch::RightCircle(legs));
     }
+    // Not `!(0.0..=1.0).contains(&t)`: a NaN `t` takes the distance, as on `T`.
+    #[allow(clippy::manual_range_contains)]
     let dist_sq_cutoff = if t < 0.0 || t > 1.0 || single {
         f64::INFINITY
     } else {
