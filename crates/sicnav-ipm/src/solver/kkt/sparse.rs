@@ -395,7 +395,11 @@ impl SparseLdl {
             MemBuffer::try_new(solve_req).map_err(|e| backend_err("solve workspace", e))?;
         let a_val = vec![0.0; a_sym.row_idx().len()];
         let up = match side {
-            Side::Upper => Some(UpLooking::new(&a_sym)),
+            Side::Upper => Some(UpLooking::new(&a_sym).ok_or_else(|| {
+                KktError::Backend(
+                    "KKT pattern too large for the 32-bit indices of the simplicial kernel".into(),
+                )
+            })?),
             Side::Lower => None,
         };
         let l_nnz = up.as_ref().map_or(l_nnz, UpLooking::nnz);

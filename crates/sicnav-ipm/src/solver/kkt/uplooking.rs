@@ -30,8 +30,9 @@ pub(super) struct UpLooking {
     dim: usize,
     /// Column pointers of the strictly lower triangle of `L`.
     l_col_ptr: Vec<usize>,
-    /// Row indices of `L` (ascending in each column).
-    l_row_idx: Vec<usize>,
+    /// Row indices of `L` (ascending in each column; 32-bit, so that the inner loop's index
+    /// stream is half as large).
+    l_row_idx: Vec<u32>,
     /// Values of `L` (unit diagonal not stored).
     l_val: Vec<f64>,
     /// Pivots `D`.
@@ -39,17 +40,18 @@ pub(super) struct UpLooking {
     /// Row `k` of `L`: entries `row_ptr[k]..row_ptr[k + 1]` of `row_col` / `row_slot`.
     row_ptr: Vec<usize>,
     /// Columns `i < k` of the entries of row `k` of `L`, ascending.
-    row_col: Vec<usize>,
+    row_col: Vec<u32>,
     /// Position in `l_val` of each entry of `row_col`.
-    row_slot: Vec<usize>,
+    row_slot: Vec<u32>,
     /// Dense work vector of the factorisation (zero between rows).
     y: Vec<f64>,
 }
 
 impl UpLooking {
     /// The structure of `L` for the upper-triangle pattern `a` (square, sorted rows, no
-    /// duplicates, rows `≤` column in every column).
-    pub(super) fn new(a: &SymbolicSparseColMat<usize>) -> Self {
+    /// duplicates, rows `≤` column in every column), or `None` when the dimension or the
+    /// number of nonzeros of `L` does not fit the 32-bit indices.
+    pub(super) fn new(a: &SymbolicSparseColMat<usize>) -> Option<Self> {
         let dim = a.ncols();
         let a = a.as_ref();
         // Elimination tree (Liu's algorithm with path compression).
@@ -108,17 +110,23 @@ impl UpLooking {
                 row_slot[e] = s;
             }
         }
-        UpLooking {
+        let narrow = |v: Vec<usize>| -> Option<Vec<u32>> {
+            v.into_iter().map(|i| u32::try_from(i).ok()).collect()
+        };
+        if u32::try_from(dim).is_err() || u32::try_from(row_col.len()).is_err() {
+            return None;
+        }
+        Some(UpLooking {
             dim,
             l_val: vec![0.0; l_row_idx.len()],
             l_col_ptr,
-            l_row_idx,
+            l_row_idx: narrow(l_row_idx)?,
             d: vec![0.0; dim],
             row_ptr,
-            row_col,
-            row_slot,
+            row_col: narrow(row_col)?,
+            row_slot: narrow(row_slot)?,
             y: vec![0.0; dim],
-        }
+        })
     }
 
     /// Nonzeros of `L`, diagonal included.
@@ -165,7 +173,7 @@ impl UpLooking {
             let mut dk = y[k];
             y[k] = 0.0;
             for e in row_ptr[k]..row_ptr[k + 1] {
-                let (i, s) = (row_col[e], row_slot[e]);
+                let (i, s) = (row_col[e] as usize, row_slot[e] as usize);
                 debug_assert!(i < k && s < l_val.len() && l_col_ptr[i] <= s);
                 // SAFETY: `new` built row_col[e] < k and row_slot[e] a slot of column i of L,
                 // so l_col_ptr[i] ≤ s < l_val.len(), and every l_row_idx entry is < dim.
@@ -174,7 +182,7 @@ impl UpLooking {
                     *y.get_unchecked_mut(i) = 0.0;
                     let start = *l_col_ptr.get_unchecked(i);
                     for q in start..s {
-                        let r = *l_row_idx.get_unchecked(q);
+                        let r = *l_row_idx.get_unchecked(q) as usize;
                         *y.get_unchecked_mut(r) -= *l_val.get_unchecked(q) * yi;
                     }
                     let lki = yi / *d.get_unchecked(i);
@@ -207,7 +215,7 @@ impl UpLooking {
                 let range = col_ptr[j]..col_ptr[j + 1];
                 for (&r, &l) in rows[range.clone()].iter().zip(&vals[range]) {
                     // SAFETY: every row index of L is < dim = x.len() (built by `new`).
-                    unsafe { *x.get_unchecked_mut(r) -= l * xj };
+                    unsafe { *x.get_unchecked_mut(r as usize) -= l * xj };
                 }
             }
         }
@@ -219,7 +227,7 @@ impl UpLooking {
             let mut acc = x[j];
             for (&r, &l) in rows[range.clone()].iter().zip(&vals[range]) {
                 // SAFETY: as above.
-                acc -= l * unsafe { *x.get_unchecked(r) };
+                acc -= l * unsafe { *x.get_unchecked(r as usize) };
             }
             x[j] = acc;
         }
@@ -273,7 +281,7 @@ mod tests {
     fn factors_and_solves_random_quasi_definite_systems() {
         for (dim, seed) in [(1, 1), (7, 2), (40, 3), (120, 4)] {
             let (sym, vals, dense) = matrix(dim, seed);
-            let mut f = UpLooking::new(&sym);
+            let mut f = UpLooking::new(&sym).expect("small pattern");
             let a = SparseColMatRef::new(sym.as_ref(), &vals);
             assert_eq!(f.factor(a), dim);
             let negative = f.pivots().iter().filter(|&&d| d < 0.0).count();
@@ -306,7 +314,7 @@ mod tests {
         let sym = SymbolicSparseColMat::new_checked(3, 3, vec![0, 1, 3, 4], None, vec![0, 0, 1, 2]);
         // [[1, 1, 0], [1, 1, 0], [0, 0, 2]]: the second pivot is 1 − 1 = 0.
         let vals = [1.0, 1.0, 1.0, 2.0];
-        let mut f = UpLooking::new(&sym);
+        let mut f = UpLooking::new(&sym).expect("small pattern");
         assert_eq!(f.factor(SparseColMatRef::new(sym.as_ref(), &vals)), 1);
         let nan = [1.0, f64::NAN, 1.0, 2.0];
         assert_eq!(f.factor(SparseColMatRef::new(sym.as_ref(), &nan)), 1);
