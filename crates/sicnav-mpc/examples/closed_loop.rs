@@ -216,6 +216,17 @@ fn main() {
         count(Decision::Brake)
     );
     println!("statuses: {statuses:?}");
+    // Solves that entered the restoration phase, by final status.
+    let mut restored = std::collections::BTreeMap::new();
+    for x in r.iter().filter(|x| x.restoration_iterations > 0) {
+        let e = restored
+            .entry(format!("{:?}", x.status))
+            .or_insert((0usize, 0usize, 0usize));
+        e.0 += 1;
+        e.1 += x.restoration_iterations;
+        e.2 += x.iterations;
+    }
+    println!("restoration (solves, restoration iterations, all iterations): {restored:?}");
     println!(
         "planner time ms: median {:.2} p99 {:.2} max {:.2}; iterations mean {:.2} median {} p99 {} max {}",
         percentile(&mut t.clone(), 0.5),

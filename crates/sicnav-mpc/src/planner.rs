@@ -98,6 +98,9 @@ pub struct StepReport {
     pub warm_start_failures: usize,
     /// KKT factorisations of the solve (all inertia-correction attempts).
     pub factorizations: usize,
+    /// Iterations of the solve spent in the feasibility restoration phase (included in
+    /// `iterations`).
+    pub restoration_iterations: usize,
     /// Variables and rows of the NLP.
     pub size: [usize; 2],
     /// Independent check of the solution ([`crate::OrcaModel::verify`]).
@@ -616,6 +619,7 @@ impl MpcPlanner {
         self.report.iterations = sol.info.iterations;
         self.report.outer = sol.info.mpcc_outer;
         self.report.factorizations = sol.info.factorizations;
+        self.report.restoration_iterations = sol.info.restoration_iterations;
         self.report.size = [sol.x.len(), sol.constraints.len()];
         let tm = &sol.info.timings;
         self.report.solver_times = [
