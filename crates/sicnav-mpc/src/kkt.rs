@@ -193,12 +193,16 @@ pub(crate) struct GroupScratch {
     pub(crate) hess: Vec<f64>,
 }
 
-/// The line jets of one group cached with the local inputs they were computed at: the
+/// The line jets of one group cached with the line inputs they were computed at: the
 /// interior point evaluates the Jacobian and then the Hessian at the same point, and both
-/// need the same jets (the Jacobian their first-order part).
+/// need the same jets (the Jacobian their first-order part). The lines read only the local
+/// inputs before `v` ([`GroupShape::theta_indices`]: the human's position and velocity, the
+/// other humans', the robot's state), so the cache is keyed on those alone: at the first
+/// stage they are data (the observation), and its jets are computed once per solve instead of
+/// at every iterate.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct CachedJets {
-    /// Local inputs of the jets (bitwise; empty: none yet).
+    /// Line inputs `z[..v]` of the jets (bitwise; empty: none yet).
     at: Vec<f64>,
     /// One jet per line.
     pub(crate) jets: Vec<LineJet>,
@@ -207,16 +211,18 @@ pub(crate) struct CachedJets {
 impl CachedJets {
     /// Makes the jets those of `group` at `z`, computing them unless they already are.
     pub(crate) fn refresh(&mut self, group: &KktGroup, z: &[f64], p: &KktParams) {
-        let same = self.at.len() == z.len()
+        let inputs = &z[..group.shape.v().min(z.len())];
+        let same = !self.at.is_empty()
+            && self.at.len() == inputs.len()
             && self
                 .at
                 .iter()
-                .zip(z)
+                .zip(inputs)
                 .all(|(a, b)| a.to_bits() == b.to_bits());
         if !same {
             group.line_jets(z, p, &mut self.jets);
             self.at.clear();
-            self.at.extend_from_slice(z);
+            self.at.extend_from_slice(inputs);
         }
     }
 }
