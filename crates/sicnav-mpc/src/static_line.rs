@@ -540,8 +540,6 @@ mod tests {
                             (fast.direction.x, full.direction.x),
                             (fast.direction.y, full.direction.y),
                         ] {
-                            let close =
-                                |p: f64, q: f64| p == q || (p - q).abs() <= 1e-12 * (1.0 + q.abs());
                             assert!(same(x.re, y.re), "{branch:?}: {} vs {}", x.re, y.re);
                             for n in 0..4 {
                                 assert!(
