@@ -518,3 +518,33 @@ impl KktGroup {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// [`CachedJets`] keys the jets on the local inputs before `v`: every line must read
+    /// only those (a line reading `v`, a multiplier, `p_A'` or the goal would make the cache
+    /// return stale jets).
+    #[test]
+    fn lines_read_only_the_inputs_before_v() {
+        let walls = [
+            ([-0.875, -3.0], [-0.875, 3.0]),
+            ([0.875, -3.0], [0.875, 3.0]),
+        ];
+        for humans in 1..=5 {
+            for w in 0..=walls.len() {
+                let group = KktGroup::new(humans, &walls[..w]);
+                let s = group.shape;
+                assert_eq!(s.lines(), humans + w);
+                for j in 0..s.lines() {
+                    let (idx, len) = s.theta_indices(j);
+                    assert!(len >= 4, "line {j}");
+                    for &i in &idx[..len] {
+                        assert!(i < s.v(), "humans {humans} walls {w} line {j}: input {i}");
+                    }
+                }
+            }
+        }
+    }
+}

@@ -57,7 +57,8 @@ enum Branch {
 /// order as the full evaluation, so the value and, on [`sicnav_orca::Dual2`], the derivatives
 /// are those of running every intermediate on `T` (tested against that evaluation). This
 /// matters for the jets: most intermediates (both legs, the three projection distances) are
-/// not part of the line.
+/// not part of the line. (The MPC uses it on `f64` and on dual numbers over `f64`; on `f32`
+/// the tests would be made in `f64` precision, unlike RVO2.)
 pub fn static_segment_line<T: Real>(
     position: Vector2<T>,
     velocity: Vector2<T>,
