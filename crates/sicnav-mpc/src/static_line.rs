@@ -222,17 +222,20 @@ fn build<T: Real>(
     };
     let r_scaled = T::from_f64(radius) * T::from_f64(inv_tau);
     let inv_tau = T::from_f64(inv_tau);
-    let unit_or = |w: Vector2<T>, fallback: Vector2<T>| {
-        let u = w.normalize();
-        if u.is_finite() {
-            u
-        } else {
-            fallback.normalize()
-        }
-    };
-    let on = |cutoff: Vector2<T>, direction: Vector2<T>| {
+    // Projection on the cut-off circle of the vertex `rel` (`−rel` where `w` has no direction).
+    let circle = |rel: Vector2<T>| {
+        let cutoff = rel.scale(inv_tau);
+        let w = (velocity - cutoff).normalize();
+        let unit_w = if w.is_finite() { w } else { (-rel).normalize() };
         Line::new(
-            cutoff + Vector2::new(-direction.y, direction.x).scale(r_scaled),
+            cutoff + unit_w.scale(r_scaled),
+            Vector2::new(unit_w.y, -unit_w.x),
+        )
+    };
+    // The line of direction `direction` through the cut-off point of the vertex `rel`.
+    let on = |rel: Vector2<T>, direction: Vector2<T>| {
+        Line::new(
+            rel.scale(inv_tau) + Vector2::new(-direction.y, direction.x).scale(r_scaled),
             direction,
         )
     };
@@ -244,41 +247,16 @@ fn build<T: Real>(
             Line::new(Vector2::ZERO, Vector2::new(-rel2.y, rel2.x).normalize())
         }
         Branch::CollisionSegment => Line::new(Vector2::ZERO, -seg_dir),
-        Branch::LeftCircle(legs) => {
-            let (left_rel, _) = leg_vertices(rel1, rel2, legs);
-            let left_cutoff = left_rel.scale(inv_tau);
-            let unit_w = unit_or(velocity - left_cutoff, -left_rel);
-            Line::new(
-                left_cutoff + unit_w.scale(r_scaled),
-                Vector2::new(unit_w.y, -unit_w.x),
-            )
-        }
-        Branch::RightCircle(legs) => {
-            let (_, right_rel) = leg_vertices(rel1, rel2, legs);
-            let right_cutoff = right_rel.scale(inv_tau);
-            let unit_w = unit_or(velocity - right_cutoff, -right_rel);
-            Line::new(
-                right_cutoff + unit_w.scale(r_scaled),
-                Vector2::new(unit_w.y, -unit_w.x),
-            )
-        }
-        Branch::CutoffSegment(legs) => {
-            let (left_rel, _) = leg_vertices(rel1, rel2, legs);
-            on(left_rel.scale(inv_tau), -seg_dir)
-        }
+        Branch::LeftCircle(legs) => circle(leg_vertices(rel1, rel2, legs).0),
+        Branch::RightCircle(legs) => circle(leg_vertices(rel1, rel2, legs).1),
+        Branch::CutoffSegment(legs) => on(leg_vertices(rel1, rel2, legs).0, -seg_dir),
         Branch::LeftLeg(legs) => {
             let (left_rel, _) = leg_vertices(rel1, rel2, legs);
-            on(
-                left_rel.scale(inv_tau),
-                left_leg(left_rel, T::from_f64(radius)),
-            )
+            on(left_rel, left_leg(left_rel, T::from_f64(radius)))
         }
         Branch::RightLeg(legs) => {
             let (_, right_rel) = leg_vertices(rel1, rel2, legs);
-            on(
-                right_rel.scale(inv_tau),
-                -right_leg(right_rel, T::from_f64(radius)),
-            )
+            on(right_rel, -right_leg(right_rel, T::from_f64(radius)))
         }
     }
 }
