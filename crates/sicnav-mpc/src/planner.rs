@@ -41,7 +41,7 @@ use sicnav_weights::{
     WeightForm,
 };
 
-use crate::config::{ColdStart, GoalModel, HumanModel, MpcConfig, SampleModel};
+use crate::config::{ColdStart, GoalModel, HumanModel, MpcConfig, SampleModel, SolverOptions};
 use crate::error::MpcError;
 use crate::problem::{Layout, MpcData, MpcProblem, SampleGoals, NX};
 use crate::single_level_start::SingleLevelStart;
@@ -589,27 +589,14 @@ impl MpcPlanner {
         let Some(solver) = self.solver.as_mut() else {
             return Err(MpcError::Solver("no solver".into()));
         };
-        solver.problem_mut().set_start(&start);
-        solver
-            .set_settings(settings)
-            .map_err(|e| MpcError::Solver(e.to_string()))?;
-        // The shifted plan's multipliers of the robot rows (the ORCA rollout, used when there
+        // The shifted plan's multipliers of the robot rows (the cold start, used when there
         // is no previous plan, has no duals to go with it).
         let y = self
             .previous
             .as_ref()
             .filter(|_| self.config.solver.shift_duals)
             .and_then(|p| shifted_robot_duals(&solver.problem().layout(), &p.y));
-        solver
-            .set_warm_start(WarmStart {
-                x: start,
-                y,
-                z_lower: None,
-                z_upper: None,
-                mu: Some(self.config.solver.warm_start_mu),
-                bound_push: Some(self.config.solver.warm_start_bound_push),
-            })
-            .map_err(|e| MpcError::Solver(e.to_string()))?;
+        prime_solver(solver, start, y, settings, &self.config.solver)?;
         let ts = Instant::now();
         let sol = solver
             .solve()
@@ -653,6 +640,33 @@ impl MpcPlanner {
             used: 0,
         }))
     }
+}
+
+/// Prepares `solver` for a solve from `start` (and the row multipliers `y`, if any): the
+/// problem's start (the slacks' reference), the `settings` and the warm start with the
+/// options' `μ₀` and bound push. Shared by the planner's solve and the single-level cold
+/// start.
+pub(crate) fn prime_solver(
+    solver: &mut Solver<MpcProblem>,
+    start: Vec<f64>,
+    y: Option<Vec<f64>>,
+    settings: Settings,
+    options: &SolverOptions,
+) -> Result<(), MpcError> {
+    solver.problem_mut().set_start(&start);
+    solver
+        .set_settings(settings)
+        .map_err(|e| MpcError::Solver(e.to_string()))?;
+    solver
+        .set_warm_start(WarmStart {
+            x: start,
+            y,
+            z_lower: None,
+            z_upper: None,
+            mu: Some(options.warm_start_mu),
+            bound_push: Some(options.warm_start_bound_push),
+        })
+        .map_err(|e| MpcError::Solver(e.to_string()))
 }
 
 /// The solver statuses whose solution the acceptance test of §1.9 may keep: solved,

@@ -8,10 +8,10 @@
 //! Measured on 2026-12-24 (docs/mpc.md): at `N = 8` the first solve of the SICNav-CVG corridor
 //! episodes ends at the iteration limit in 5 of 40 episodes instead of 20.
 
-use sicnav_ipm::{Settings, Solver, WarmStart};
+use sicnav_ipm::{Settings, Solver};
 
 use crate::config::{GoalModel, HumanModel, MpcConfig};
-use crate::planner::usable_status;
+use crate::planner::{prime_solver, usable_status};
 use crate::problem::{Layout, MpcData, MpcProblem};
 use crate::warm_start::start_from_controls;
 
@@ -78,19 +78,7 @@ impl SingleLevelStart {
         }
         let solver = self.solver.as_mut()?;
         let (start, _) = start_from_controls(solver.problem(), rollout);
-        solver.problem_mut().set_start(&start);
-        solver.set_settings(settings).ok()?;
-        let so = &self.config.solver;
-        solver
-            .set_warm_start(WarmStart {
-                x: start,
-                y: None,
-                z_lower: None,
-                z_upper: None,
-                mu: Some(so.warm_start_mu),
-                bound_push: Some(so.warm_start_bound_push),
-            })
-            .ok()?;
+        prime_solver(solver, start, None, settings, &self.config.solver).ok()?;
         let sol = solver.solve().ok()?;
         let problem = solver.problem();
         if !usable_status(sol.status())

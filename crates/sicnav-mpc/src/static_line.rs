@@ -113,7 +113,8 @@ fn classify(
         Legs::Both
     };
     let single = legs != Legs::Both;
-    let (left_leg, right_leg, left_rel, right_rel) = leg_vectors(rel1, rel2, radius, legs);
+    let (left_rel, right_rel) = leg_vertices(rel1, rel2, legs);
+    let (left_leg, right_leg) = (left_leg(left_rel, radius), right_leg(right_rel, radius));
     let left_cutoff = left_rel.scale(inv_tau);
     let right_cutoff = right_rel.scale(inv_tau);
     let cutoff_vec = right_cutoff - left_cutoff;
@@ -155,23 +156,6 @@ fn classify(
         Branch::RightLeg(legs)
     };
     (swap, branch)
-}
-
-/// The left leg, the right leg and the vertices (relative to the agent) they start from.
-fn leg_vectors<T: Real>(
-    rel1: Vector2<T>,
-    rel2: Vector2<T>,
-    radius: f64,
-    legs: Legs,
-) -> (Vector2<T>, Vector2<T>, Vector2<T>, Vector2<T>) {
-    let (left_rel, right_rel) = leg_vertices(rel1, rel2, legs);
-    let radius = T::from_f64(radius);
-    (
-        left_leg(left_rel, radius),
-        right_leg(right_rel, radius),
-        left_rel,
-        right_rel,
-    )
 }
 
 /// The vertices (relative to the agent) of the left and the right leg.
