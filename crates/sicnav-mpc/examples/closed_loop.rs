@@ -262,6 +262,48 @@ fn main() {
         r.iter().map(|x| x.factorizations).sum::<usize>() as f64
             / r.iter().map(|x| x.iterations).sum::<usize>().max(1) as f64
     );
+    // Cost per iteration of the hard solves (at least 40 iterations) against the rest.
+    for (label, hard) in [
+        ("solves < 40 iterations", false),
+        ("solves >= 40 iterations", true),
+    ] {
+        let g: Vec<&StepReport> = r.iter().filter(|x| (x.iterations >= 40) == hard).collect();
+        let iters = g.iter().map(|x| x.iterations).sum::<usize>().max(1) as f64;
+        let per =
+            |f: &dyn Fn(&StepReport) -> f64| 1e3 * g.iter().map(|x| f(x)).sum::<f64>() / iters;
+        println!(
+            "{label}: {} solves, per iteration ms: solve {:.3} evals {:.3} hessian {:.3} factorisation {:.3} KKT solves {:.3}; factorisations {:.2}",
+            g.len(),
+            per(&|x| x.solve_time),
+            per(&|x| x.solver_times[0]),
+            per(&|x| x.solver_times[1]),
+            per(&|x| x.solver_times[2]),
+            per(&|x| x.solver_times[3]),
+            g.iter().map(|x| x.factorizations).sum::<usize>() as f64 / iters
+        );
+    }
+    {
+        let mut q: Vec<f64> = r.iter().map(|x| x.iterations as f64).collect();
+        let easy: Vec<f64> = q.iter().copied().filter(|&v| v < 40.0).collect();
+        println!(
+            "iterations p10 {} p25 {} p50 {} p75 {} p90 {} p95 {}; mean below 40: {:.3}",
+            percentile(&mut q.clone(), 0.1),
+            percentile(&mut q.clone(), 0.25),
+            percentile(&mut q.clone(), 0.5),
+            percentile(&mut q.clone(), 0.75),
+            percentile(&mut q.clone(), 0.9),
+            percentile(&mut q, 0.95),
+            easy.iter().sum::<f64>() / easy.len().max(1) as f64
+        );
+    }
+    // Hard solves (at least 40 iterations) by decision.
+    let mut hard = std::collections::BTreeMap::new();
+    for x in r.iter().filter(|x| x.iterations >= 40) {
+        *hard
+            .entry(format!("{:?}/{:?}", x.decision, x.status))
+            .or_insert(0usize) += 1;
+    }
+    println!("solves >= 40 iterations by decision/status: {hard:?}");
     if !ver.is_empty() {
         let max = ver.iter().copied().fold(0.0, f64::max);
         let mut v = ver.clone();

@@ -13,6 +13,15 @@
 //! the fixed order and no regularisation. It stops at the first pivot that is exactly zero or
 //! not finite (as faer's kernel does), reporting how many pivots were completed.
 //!
+//! An entry `y_i` of the row's triangular solve that is exactly zero (structural fill that
+//! the values leave empty: on the SICNav MPC 11 % of the entries met in SICNav-JMID's
+//! factorisations, with 8 % of the multiply-adds, and 5 % with 3 % in SICNav-CVG's) skips
+//! its column's updates, with the same bits as the full loop: `y` is never `−0` (it starts
+//! at `+0`, and every operation adds to it or subtracts from it, which gives `−0` only from
+//! `−0`), so `y_r − L_ri·(±0)` is `y_r` bit for bit, and so is `d_k − L_ki·0`; the stored
+//! `L_ki` is `+0/d_i`, the quotient the division gives (every completed `L` and `d` is
+//! finite, so no product with `0` is NaN). Test: `skipping_exact_zeros_keeps_every_bit`.
+//!
 //! The inner loops index without bounds checks (`get_unchecked`): every index they use was
 //! computed by [`UpLooking::new`] from the pattern and is in range by construction, and the
 //! entry points assert that the matrix and vectors have that pattern's dimensions. On the
@@ -179,6 +188,11 @@ impl UpLooking {
                 // so l_col_ptr[i] ≤ s < l_val.len(), and every l_row_idx entry is < dim.
                 unsafe {
                     let yi = *y.get_unchecked(i);
+                    if yi == 0.0 {
+                        // An exact zero (see the module docs): no updates, L_ki = +0/d_i.
+                        *l_val.get_unchecked_mut(s) = 0.0f64.copysign(*d.get_unchecked(i));
+                        continue;
+                    }
                     *y.get_unchecked_mut(i) = 0.0;
                     let start = *l_col_ptr.get_unchecked(i);
                     for q in start..s {
@@ -307,6 +321,97 @@ mod tests {
                 assert!((u - 2.0 * v).abs() < 1e-12);
             }
         }
+    }
+
+    /// The kernel before the exact-zero skip (every column update runs), the reference for
+    /// `skipping_exact_zeros_keeps_every_bit`. Returns the completed pivots and how many
+    /// entries met an exact-zero `y_i`.
+    fn factor_without_skip(
+        f: &mut UpLooking,
+        a: SparseColMatRef<'_, usize, f64>,
+    ) -> (usize, usize) {
+        let (col_ptr, row_idx, val) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
+        let dim = f.dim;
+        f.y.iter_mut().for_each(|v| *v = 0.0);
+        let mut zeros = 0;
+        for k in 0..dim {
+            for p in col_ptr[k]..col_ptr[k + 1] {
+                f.y[row_idx[p]] += val[p];
+            }
+            let mut dk = f.y[k];
+            f.y[k] = 0.0;
+            for e in f.row_ptr[k]..f.row_ptr[k + 1] {
+                let (i, s) = (f.row_col[e] as usize, f.row_slot[e] as usize);
+                let yi = f.y[i];
+                zeros += usize::from(yi == 0.0);
+                f.y[i] = 0.0;
+                for q in f.l_col_ptr[i]..s {
+                    let r = f.l_row_idx[q] as usize;
+                    f.y[r] -= f.l_val[q] * yi;
+                }
+                let lki = yi / f.d[i];
+                f.l_val[s] = lki;
+                dk -= lki * yi;
+            }
+            if dk == 0.0 || !dk.is_finite() {
+                return (k, zeros);
+            }
+            f.d[k] = dk;
+        }
+        (dim, zeros)
+    }
+
+    /// Values with exact zeros (and `−0`s) on a pattern with fill, so that many `y_i` are
+    /// exactly zero: the skipping kernel gives `L` and `D` bit for bit (signed zeros
+    /// included) as the full loop, also where the factorisation stops early.
+    #[test]
+    fn skipping_exact_zeros_keeps_every_bit() {
+        let mut met = 0;
+        for (dim, seed) in [(40, 11), (120, 12), (200, 13)] {
+            let (sym, vals, _) = matrix(dim, seed);
+            let base = UpLooking::new(&sym).expect("small pattern");
+            for variant in 0..4u64 {
+                // Zero (or −0) every off-diagonal entry whose index hits the variant's rule,
+                // and for variant 3 the diagonal of a few rows too (a zero pivot).
+                let col_ptr = sym.col_ptr();
+                let rows = sym.row_idx();
+                let mut v = vals.clone();
+                for j in 0..dim {
+                    for p in col_ptr[j]..col_ptr[j + 1] {
+                        let i = rows[p];
+                        let hit = (i * 7 + j * 3 + variant as usize) % 3 != 0;
+                        if i != j && hit {
+                            v[p] = if p % 2 == 0 { 0.0 } else { -0.0 };
+                        }
+                        if variant == 3 && i == j && j == dim / 2 {
+                            v[p] = 0.0;
+                        }
+                    }
+                }
+                let a = SparseColMatRef::new(sym.as_ref(), &v);
+                let mut skip = base.clone();
+                let mut full = base.clone();
+                let done = skip.factor(a);
+                let (done_full, zeros) = factor_without_skip(&mut full, a);
+                met += zeros;
+                assert_eq!(done, done_full, "dim {dim} variant {variant}");
+                for (x, y) in skip.d[..done].iter().zip(&full.d[..done]) {
+                    assert_eq!(x.to_bits(), y.to_bits(), "D, dim {dim} variant {variant}");
+                }
+                // Columns of L complete before the stop: those of the completed rows.
+                for k in 0..done {
+                    for e in skip.row_ptr[k]..skip.row_ptr[k + 1] {
+                        let s = skip.row_slot[e] as usize;
+                        assert_eq!(
+                            skip.l_val[s].to_bits(),
+                            full.l_val[s].to_bits(),
+                            "L, dim {dim} variant {variant} row {k}"
+                        );
+                    }
+                }
+            }
+        }
+        assert!(met > 1000, "the values gave only {met} exact zeros");
     }
 
     #[test]
