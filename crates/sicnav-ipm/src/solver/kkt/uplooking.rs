@@ -371,8 +371,9 @@ mod tests {
             let (sym, vals, _) = matrix(dim, seed);
             let base = UpLooking::new(&sym).expect("small pattern");
             for variant in 0..4u64 {
-                // Zero (or −0) every off-diagonal entry whose index hits the variant's rule,
-                // and for variant 3 the diagonal of a few rows too (a zero pivot).
+                // Zero (or −0) every off-diagonal entry whose index hits the variant's rule;
+                // variant 3 also zeroes row and column dim/2 entirely, an exactly zero pivot
+                // there (every y_i of that row is zero, so the skip runs to the stop).
                 let col_ptr = sym.col_ptr();
                 let rows = sym.row_idx();
                 let mut v = vals.clone();
@@ -383,7 +384,7 @@ mod tests {
                         if i != j && hit {
                             v[p] = if p % 2 == 0 { 0.0 } else { -0.0 };
                         }
-                        if variant == 3 && i == j && j == dim / 2 {
+                        if variant == 3 && (i == dim / 2 || j == dim / 2) {
                             v[p] = 0.0;
                         }
                     }
@@ -395,6 +396,11 @@ mod tests {
                 let (done_full, zeros) = factor_without_skip(&mut full, a);
                 met += zeros;
                 assert_eq!(done, done_full, "dim {dim} variant {variant}");
+                assert_eq!(
+                    done < dim,
+                    variant == 3,
+                    "dim {dim} variant {variant}: {done}"
+                );
                 for (x, y) in skip.d[..done].iter().zip(&full.d[..done]) {
                     assert_eq!(x.to_bits(), y.to_bits(), "D, dim {dim} variant {variant}");
                 }
