@@ -8,7 +8,9 @@
 //! recorded sequence in order (the planner keeps its previous solution between calls, so every
 //! call after the first of an episode is warm-started; the planner is reset at each episode
 //! start). Before criterion runs, one untimed pass prints the median, p99 and max of the
-//! per-call times and the mean interior-point iterations.
+//! per-call times and the interior-point iterations, and where the time goes: the solver's
+//! own time (median, p99; the rest of a call is prediction, warm start and data) and the
+//! mean time per call in function evaluations, Hessians, factorisations and KKT solves.
 //!
 //! Run: `cargo bench --bench mpc_step`. With `MPC_BENCH_OLD_SOLVER=1` every preset uses
 //! `SolverOptions::before_2026_12_22()` (tolerance 1e-6, bound push 1e-3, no pair duals), and
@@ -134,6 +136,10 @@ fn bench(c: &mut Criterion) {
         // Untimed statistics pass.
         let mut times = Vec::with_capacity(calls.len());
         let mut iterations = Vec::with_capacity(calls.len());
+        // Per call: the solver's own time, and its evaluations, Hessians, factorisations
+        // and KKT solves (`StepReport::solver_times`), in ms; factorisations and iterations.
+        let mut solve_times = Vec::with_capacity(calls.len());
+        let (mut parts, mut factorizations, mut total_iterations) = ([0.0f64; 4], 0usize, 0usize);
         for &(first, o) in &calls {
             if first {
                 planner.reset(o);
@@ -141,10 +147,18 @@ fn bench(c: &mut Criterion) {
             let t = Instant::now();
             let _ = planner.plan(o);
             times.push(t.elapsed().as_secs_f64() * 1e3);
-            iterations.push(planner.last_report().iterations as f64);
+            let report = planner.last_report();
+            iterations.push(report.iterations as f64);
+            solve_times.push(report.solve_time * 1e3);
+            for (p, s) in parts.iter_mut().zip(report.solver_times) {
+                *p += s * 1e3;
+            }
+            factorizations += report.factorizations;
+            total_iterations += report.iterations;
         }
         times.sort_by(f64::total_cmp);
         iterations.sort_by(f64::total_cmp);
+        solve_times.sort_by(f64::total_cmp);
         eprintln!(
             "{label}: {} calls, median {:.3} ms, p99 {:.3} ms, max {:.3} ms; iterations median {} p99 {}",
             times.len(),
@@ -153,6 +167,17 @@ fn bench(c: &mut Criterion) {
             times.last().copied().unwrap_or(f64::NAN),
             quantile(&iterations, 0.5),
             quantile(&iterations, 0.99),
+        );
+        let n = calls.len() as f64;
+        eprintln!(
+            "{label}: solver alone median {:.3} ms, p99 {:.3} ms; mean per call ms: evaluations {:.3}, Hessians {:.3}, factorisations {:.3}, KKT solves {:.3}; {:.2} factorisations per iteration",
+            quantile(&solve_times, 0.5),
+            quantile(&solve_times, 0.99),
+            parts[0] / n,
+            parts[1] / n,
+            parts[2] / n,
+            parts[3] / n,
+            factorizations as f64 / total_iterations.max(1) as f64,
         );
         let mut k = 0usize;
         group.bench_function(label, |b| {
