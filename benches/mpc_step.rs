@@ -10,7 +10,8 @@
 //! start). Before criterion runs, one untimed pass prints the median, p99 and max of the
 //! per-call times and the interior-point iterations, and where the time goes: the solver's
 //! own time (median, p99; the rest of a call is prediction, warm start and data) and the
-//! mean time per call in function evaluations, Hessians, factorisations and KKT solves.
+//! mean time per call in function evaluations (of which the line search's trial points),
+//! Hessians, factorisations and KKT solves.
 //!
 //! Run: `cargo bench --bench mpc_step`. With `MPC_BENCH_OLD_SOLVER=1` every preset uses
 //! `SolverOptions::before_2026_12_22()` (tolerance 1e-6, bound push 1e-3, no pair duals), and
@@ -140,6 +141,7 @@ fn bench(c: &mut Criterion) {
         // and KKT solves (`StepReport::solver_times`), in ms; factorisations and iterations.
         let mut solve_times = Vec::with_capacity(calls.len());
         let (mut parts, mut factorizations, mut total_iterations) = ([0.0f64; 4], 0usize, 0usize);
+        let (mut line_search, mut trial_points) = (0.0f64, 0usize);
         for &(first, o) in &calls {
             if first {
                 planner.reset(o);
@@ -155,6 +157,8 @@ fn bench(c: &mut Criterion) {
             }
             factorizations += report.factorizations;
             total_iterations += report.iterations;
+            line_search += report.line_search.0 * 1e3;
+            trial_points += report.line_search.1;
         }
         times.sort_by(f64::total_cmp);
         iterations.sort_by(f64::total_cmp);
@@ -170,14 +174,16 @@ fn bench(c: &mut Criterion) {
         );
         let n = calls.len() as f64;
         eprintln!(
-            "{label}: solver alone median {:.3} ms, p99 {:.3} ms; mean per call ms: evaluations {:.3}, Hessians {:.3}, factorisations {:.3}, KKT solves {:.3}; {:.2} factorisations per iteration",
+            "{label}: solver alone median {:.3} ms, p99 {:.3} ms; mean per call ms: evaluations {:.3} (line search {:.3}), Hessians {:.3}, factorisations {:.3}, KKT solves {:.3}; per iteration {:.2} factorisations, {:.2} trial points",
             quantile(&solve_times, 0.5),
             quantile(&solve_times, 0.99),
             parts[0] / n,
+            line_search / n,
             parts[1] / n,
             parts[2] / n,
             parts[3] / n,
             factorizations as f64 / total_iterations.max(1) as f64,
+            trial_points as f64 / total_iterations.max(1) as f64,
         );
         let mut k = 0usize;
         group.bench_function(label, |b| {

@@ -647,6 +647,39 @@ fn assert_same_objective(k: usize, what: &str, a: &sicnav_ipm::Solution, b: &sic
     );
 }
 
+/// The line search's trial points are counted: on hs001–hs030 (without restoration) at
+/// least the rejected trials of the iteration log and at most one accepted point and
+/// `max_soc` corrections more per iteration; with their evaluation time reported whenever a
+/// trial point was evaluated.
+#[test]
+fn line_search_trial_points_are_counted() {
+    let (mut rejected, mut checked) = (0usize, 0usize);
+    for (k, problem) in hs_problems() {
+        let settings = Settings::default();
+        let max_soc = settings.max_soc;
+        let mut solver = Solver::new(&problem, settings).unwrap();
+        solver.set_record_iterations(true);
+        let s = solver.solve().unwrap();
+        if s.info.restoration_iterations > 0 || s.info.mpcc_outer > 1 {
+            continue;
+        }
+        let trials: usize = s.log.iter().map(|r| r.line_search_trials).sum();
+        let n = s.log.len();
+        assert!(s.info.trial_points >= trials, "hs{k:03}: {} < {trials}", s.info.trial_points);
+        assert!(
+            s.info.trial_points <= trials + n * (1 + max_soc),
+            "hs{k:03}: {} trial points in {n} iterations",
+            s.info.trial_points
+        );
+        if s.info.trial_points > 0 {
+            assert!(s.info.timings.line_search > Duration::ZERO, "hs{k:03}");
+        }
+        rejected += trials;
+        checked += 1;
+    }
+    assert!(checked >= 20 && rejected > 0, "{checked} problems, {rejected} rejected trials");
+}
+
 /// On the Hock–Schittkowski problems hs001–hs030, reusing δ_w must keep every result and save
 /// factorisations overall; the plain AMD sparse order must keep every result too.
 #[test]

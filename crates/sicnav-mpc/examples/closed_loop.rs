@@ -257,6 +257,12 @@ fn main() {
         mean(&|x| 1e3 * x.solver_times[3])
     );
     println!(
+        "line search: mean {:.3} ms per solve evaluating {:.2} trial points per iteration",
+        mean(&|x| 1e3 * x.line_search.0),
+        r.iter().map(|x| x.line_search.1).sum::<usize>() as f64
+            / r.iter().map(|x| x.iterations).sum::<usize>().max(1) as f64
+    );
+    println!(
         "NLP size {:?}; factorisations per iteration {:.2}",
         r.iter().map(|x| x.size).max().unwrap_or_default(),
         r.iter().map(|x| x.factorizations).sum::<usize>() as f64
@@ -272,14 +278,16 @@ fn main() {
         let per =
             |f: &dyn Fn(&StepReport) -> f64| 1e3 * g.iter().map(|x| f(x)).sum::<f64>() / iters;
         println!(
-            "{label}: {} solves, per iteration ms: solve {:.3} evals {:.3} hessian {:.3} factorisation {:.3} KKT solves {:.3}; factorisations {:.2}",
+            "{label}: {} solves, per iteration ms: solve {:.3} evals {:.3} (line search {:.3}) hessian {:.3} factorisation {:.3} KKT solves {:.3}; factorisations {:.2}, trial points {:.2}",
             g.len(),
             per(&|x| x.solve_time),
             per(&|x| x.solver_times[0]),
+            per(&|x| x.line_search.0),
             per(&|x| x.solver_times[1]),
             per(&|x| x.solver_times[2]),
             per(&|x| x.solver_times[3]),
-            g.iter().map(|x| x.factorizations).sum::<usize>() as f64 / iters
+            g.iter().map(|x| x.factorizations).sum::<usize>() as f64 / iters,
+            g.iter().map(|x| x.line_search.1).sum::<usize>() as f64 / iters
         );
     }
     {

@@ -90,6 +90,9 @@ pub struct StepReport {
     /// Solver time (s) in function evaluations, Hessian evaluations, KKT factorisations and
     /// KKT solves.
     pub solver_times: [f64; 4],
+    /// Solver time (s) evaluating the line search's trial points (second-order corrections'
+    /// included; part of the function evaluations of `solver_times`), and how many.
+    pub line_search: (f64, usize),
     /// Largest complementarity product `|a·b|` at the solution (ORCA-KKT model).
     pub complementarity: f64,
     /// Cost of the warm start and of the solution.
@@ -615,6 +618,7 @@ impl MpcPlanner {
             tm.factorization.as_secs_f64(),
             tm.linear_solves.as_secs_f64(),
         ];
+        self.report.line_search = (tm.line_search.as_secs_f64(), sol.info.trial_points);
         let problem = solver.problem();
         let violation = problem.max_violation(&sol.x);
         self.report.violation = violation;

@@ -90,6 +90,10 @@ pub(crate) struct Outcome {
     pub(crate) mu: f64,
     pub(crate) factor_time: Duration,
     pub(crate) solve_time: Duration,
+    /// Time in [`Algorithm::evaluate_trial`] (the line search's and the second-order
+    /// corrections' trial points) and the number of such points.
+    pub(crate) line_search_time: Duration,
+    pub(crate) trial_points: usize,
     pub(crate) log: Vec<IterationRecord>,
     pub(crate) stopped_by_hook: bool,
     /// The first iteration's successful perturbation (main phase; `None` before one).
@@ -1210,6 +1214,14 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
     /// `(f, c, θ, φ)` at a trial point; `None` if an evaluation is not finite or a slack not
     /// positive.
     fn evaluate_trial(&mut self, x: &[f64], s: &[f64]) -> Option<(f64, Vec<f64>, f64, f64)> {
+        let t = Instant::now();
+        let trial = self.evaluate_trial_point(x, s);
+        self.out.line_search_time += t.elapsed();
+        self.out.trial_points += 1;
+        trial
+    }
+
+    fn evaluate_trial_point(&mut self, x: &[f64], s: &[f64]) -> Option<(f64, Vec<f64>, f64, f64)> {
         let f = self.p.objective(x)?;
         let mut c = vec![0.0; self.p.m];
         if !self.p.constraints(x, &mut c) {
@@ -1618,6 +1630,8 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
         self.out.factorizations += result.factorizations;
         self.out.factor_time += result.factor_time;
         self.out.solve_time += result.solve_time;
+        self.out.line_search_time += result.line_search_time;
+        self.out.trial_points += result.trial_points;
         self.p.stats.objective_evals += result.evals.objective_evals;
         self.p.stats.function_time += result.evals.function_time;
         self.p.stats.hessian_time += result.evals.hessian_time;

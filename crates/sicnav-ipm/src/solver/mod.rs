@@ -460,6 +460,7 @@ impl<P: Nlp> Solver<P> {
                     sol.info.restoration_iterations += prev.info.restoration_iterations;
                     sol.info.factorizations += prev.info.factorizations;
                     sol.info.objective_evals += prev.info.objective_evals;
+                    sol.info.trial_points += prev.info.trial_points;
                     let mut log = prev.log.clone();
                     log.extend(sol.log.drain(..));
                     sol.log = log;
@@ -468,6 +469,7 @@ impl<P: Nlp> Solver<P> {
                     t.hessian_evals += prev.info.timings.hessian_evals;
                     t.factorization += prev.info.timings.factorization;
                     t.linear_solves += prev.info.timings.linear_solves;
+                    t.line_search += prev.info.timings.line_search;
                 }
                 let done_ok = sol.info.status.is_solved() && viol <= self.settings.mpcc_tol;
                 let stop = done_ok
@@ -619,6 +621,7 @@ fn finish(
         mu: out.mu,
         factorizations: out.factorizations,
         objective_evals: st.evals.objective_evals,
+        trial_points: out.trial_points,
         linear_solver: "",
         timings: Timings {
             total: Default::default(),
@@ -626,6 +629,7 @@ fn finish(
             hessian_evals: st.evals.hessian_time,
             factorization: out.factor_time,
             linear_solves: out.solve_time,
+            line_search: out.line_search_time,
         },
     };
     Solution {

@@ -142,6 +142,8 @@ pub(crate) struct Restored {
     pub(crate) factorizations: usize,
     pub(crate) factor_time: std::time::Duration,
     pub(crate) solve_time: std::time::Duration,
+    pub(crate) line_search_time: std::time::Duration,
+    pub(crate) trial_points: usize,
     pub(crate) evals: super::problem_data::EvalStats,
     pub(crate) log: Vec<super::status::IterationRecord>,
 }
@@ -232,6 +234,8 @@ pub(crate) fn restore(
         factorizations: 0,
         factor_time: std::time::Duration::ZERO,
         solve_time: std::time::Duration::ZERO,
+        line_search_time: std::time::Duration::ZERO,
+        trial_points: 0,
         evals: super::problem_data::EvalStats::default(),
         log: Vec::new(),
     };
@@ -301,6 +305,8 @@ pub(crate) fn restore(
     fail.factorizations = out.factorizations;
     fail.factor_time = out.factor_time;
     fail.solve_time = out.solve_time;
+    fail.line_search_time = out.line_search_time;
+    fail.trial_points = out.trial_points;
     fail.evals = data.stats;
     fail.log = out.log.clone();
     let x: Vec<f64> = out.it.x[..n].to_vec();

@@ -91,6 +91,10 @@ pub struct Timings {
     pub factorization: Duration,
     /// KKT back-solves.
     pub linear_solves: Duration,
+    /// Evaluations at the line search's trial points (objective, constraints, `θ` and the
+    /// barrier function; the second-order corrections' trial points included); the objective
+    /// and constraint evaluations in it are also counted in `function_evals`.
+    pub line_search: Duration,
 }
 
 /// Statistics of a solve.
@@ -123,6 +127,8 @@ pub struct Info {
     pub factorizations: usize,
     /// Number of objective evaluations.
     pub objective_evals: usize,
+    /// Trial points evaluated by the line search and the second-order corrections.
+    pub trial_points: usize,
     /// Name of the KKT backend used.
     pub linear_solver: &'static str,
     /// Phase timings.
