@@ -665,7 +665,11 @@ fn line_search_trial_points_are_counted() {
         }
         let trials: usize = s.log.iter().map(|r| r.line_search_trials).sum();
         let n = s.log.len();
-        assert!(s.info.trial_points >= trials, "hs{k:03}: {} < {trials}", s.info.trial_points);
+        assert!(
+            s.info.trial_points >= trials,
+            "hs{k:03}: {} < {trials}",
+            s.info.trial_points
+        );
         assert!(
             s.info.trial_points <= trials + n * (1 + max_soc),
             "hs{k:03}: {} trial points in {n} iterations",
@@ -677,7 +681,10 @@ fn line_search_trial_points_are_counted() {
         rejected += trials;
         checked += 1;
     }
-    assert!(checked >= 20 && rejected > 0, "{checked} problems, {rejected} rejected trials");
+    assert!(
+        checked >= 20 && rejected > 0,
+        "{checked} problems, {rejected} rejected trials"
+    );
 }
 
 /// On the Hock–Schittkowski problems hs001–hs030, reusing δ_w must keep every result and save

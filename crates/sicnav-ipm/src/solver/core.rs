@@ -1221,6 +1221,7 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
         trial
     }
 
+    /// The work of [`Algorithm::evaluate_trial`], which times and counts it.
     fn evaluate_trial_point(&mut self, x: &[f64], s: &[f64]) -> Option<(f64, Vec<f64>, f64, f64)> {
         let f = self.p.objective(x)?;
         let mut c = vec![0.0; self.p.m];
