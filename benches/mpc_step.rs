@@ -157,8 +157,8 @@ fn bench(c: &mut Criterion) {
             }
             factorizations += report.factorizations;
             total_iterations += report.iterations;
-            line_search += report.line_search.0 * 1e3;
-            trial_points += report.line_search.1;
+            line_search += report.line_search_time * 1e3;
+            trial_points += report.trial_points;
         }
         times.sort_by(f64::total_cmp);
         iterations.sort_by(f64::total_cmp);

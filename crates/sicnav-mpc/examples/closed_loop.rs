@@ -12,6 +12,9 @@ use std::io::Write;
 use sicnav_mpc::{Decision, MpcConfig, MpcPlanner, StepReport};
 use sicnav_sim::{run_episode, Action, Observation, Planner, ScenarioConfig};
 
+/// Solves with at least this many iterations count as hard (they set the p99; the cap is 50).
+const HARD: usize = 40;
+
 struct Recorder {
     inner: MpcPlanner,
     reports: Vec<StepReport>,
@@ -258,8 +261,8 @@ fn main() {
     );
     println!(
         "line search: mean {:.3} ms per solve evaluating {:.2} trial points per iteration",
-        mean(&|x| 1e3 * x.line_search.0),
-        r.iter().map(|x| x.line_search.1).sum::<usize>() as f64
+        mean(&|x| 1e3 * x.line_search_time),
+        r.iter().map(|x| x.trial_points).sum::<usize>() as f64
             / r.iter().map(|x| x.iterations).sum::<usize>().max(1) as f64
     );
     println!(
@@ -268,12 +271,17 @@ fn main() {
         r.iter().map(|x| x.factorizations).sum::<usize>() as f64
             / r.iter().map(|x| x.iterations).sum::<usize>().max(1) as f64
     );
-    // Cost per iteration of the hard solves (at least 40 iterations) against the rest.
-    for (label, hard) in [
-        ("solves < 40 iterations", false),
-        ("solves >= 40 iterations", true),
-    ] {
-        let g: Vec<&StepReport> = r.iter().filter(|x| (x.iterations >= 40) == hard).collect();
+    // Cost per iteration of the hard solves (at least HARD iterations) against the rest.
+    for hard in [false, true] {
+        let label = if hard {
+            format!("solves >= {HARD} iterations")
+        } else {
+            format!("solves < {HARD} iterations")
+        };
+        let g: Vec<&StepReport> = r
+            .iter()
+            .filter(|x| (x.iterations >= HARD) == hard)
+            .collect();
         let iters = g.iter().map(|x| x.iterations).sum::<usize>().max(1) as f64;
         let per =
             |f: &dyn Fn(&StepReport) -> f64| 1e3 * g.iter().map(|x| f(x)).sum::<f64>() / iters;
@@ -282,19 +290,19 @@ fn main() {
             g.len(),
             per(&|x| x.solve_time),
             per(&|x| x.solver_times[0]),
-            per(&|x| x.line_search.0),
+            per(&|x| x.line_search_time),
             per(&|x| x.solver_times[1]),
             per(&|x| x.solver_times[2]),
             per(&|x| x.solver_times[3]),
             g.iter().map(|x| x.factorizations).sum::<usize>() as f64 / iters,
-            g.iter().map(|x| x.line_search.1).sum::<usize>() as f64 / iters
+            g.iter().map(|x| x.trial_points).sum::<usize>() as f64 / iters
         );
     }
     {
         let mut q: Vec<f64> = r.iter().map(|x| x.iterations as f64).collect();
-        let easy: Vec<f64> = q.iter().copied().filter(|&v| v < 40.0).collect();
+        let easy: Vec<f64> = q.iter().copied().filter(|&v| v < HARD as f64).collect();
         println!(
-            "iterations p10 {} p25 {} p50 {} p75 {} p90 {} p95 {}; mean below 40: {:.3}",
+            "iterations p10 {} p25 {} p50 {} p75 {} p90 {} p95 {}; mean below {HARD}: {:.3}",
             percentile(&mut q.clone(), 0.1),
             percentile(&mut q.clone(), 0.25),
             percentile(&mut q.clone(), 0.5),
@@ -304,14 +312,14 @@ fn main() {
             easy.iter().sum::<f64>() / easy.len().max(1) as f64
         );
     }
-    // Hard solves (at least 40 iterations) by decision.
+    // Hard solves by decision.
     let mut hard = std::collections::BTreeMap::new();
-    for x in r.iter().filter(|x| x.iterations >= 40) {
+    for x in r.iter().filter(|x| x.iterations >= HARD) {
         *hard
             .entry(format!("{:?}/{:?}", x.decision, x.status))
             .or_insert(0usize) += 1;
     }
-    println!("solves >= 40 iterations by decision/status: {hard:?}");
+    println!("solves >= {HARD} iterations by decision/status: {hard:?}");
     if !ver.is_empty() {
         let max = ver.iter().copied().fold(0.0, f64::max);
         let mut v = ver.clone();

@@ -91,8 +91,10 @@ pub struct StepReport {
     /// KKT solves.
     pub solver_times: [f64; 4],
     /// Solver time (s) evaluating the line search's trial points (second-order corrections'
-    /// included; part of the function evaluations of `solver_times`), and how many.
-    pub line_search: (f64, usize),
+    /// included; its objective and constraint evaluations are part of `solver_times[0]`).
+    pub line_search_time: f64,
+    /// Trial points the line search and the second-order corrections evaluated.
+    pub trial_points: usize,
     /// Largest complementarity product `|a·b|` at the solution (ORCA-KKT model).
     pub complementarity: f64,
     /// Cost of the warm start and of the solution.
@@ -618,7 +620,8 @@ impl MpcPlanner {
             tm.factorization.as_secs_f64(),
             tm.linear_solves.as_secs_f64(),
         ];
-        self.report.line_search = (tm.line_search.as_secs_f64(), sol.info.trial_points);
+        self.report.line_search_time = tm.line_search.as_secs_f64();
+        self.report.trial_points = sol.info.trial_points;
         let problem = solver.problem();
         let violation = problem.max_violation(&sol.x);
         self.report.violation = violation;

@@ -58,8 +58,9 @@ pub(super) struct UpLooking {
 
 impl UpLooking {
     /// The structure of `L` for the upper-triangle pattern `a` (square, sorted rows, no
-    /// duplicates, rows `≤` column in every column), or `None` when the dimension or the
-    /// number of nonzeros of `L` does not fit the 32-bit indices.
+    /// duplicates, rows `≤` column in every column), or `None` when an index of `L` (a row,
+    /// a column or a slot, i.e. the dimension or the number of nonzeros of `L`) does not fit
+    /// the 32-bit indices.
     pub(super) fn new(a: &SymbolicSparseColMat<usize>) -> Option<Self> {
         let dim = a.ncols();
         let a = a.as_ref();
@@ -122,9 +123,6 @@ impl UpLooking {
         let narrow = |v: Vec<usize>| -> Option<Vec<u32>> {
             v.into_iter().map(|i| u32::try_from(i).ok()).collect()
         };
-        if u32::try_from(dim).is_err() || u32::try_from(row_col.len()).is_err() {
-            return None;
-        }
         Some(UpLooking {
             dim,
             l_val: vec![0.0; l_row_idx.len()],
