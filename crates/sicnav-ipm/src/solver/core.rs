@@ -579,7 +579,7 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
                 continue;
             }
             let c = c_scaled[i] / p.con_scale[i];
-            let (l, u) = (p.cl[i] / p.con_scale[i], p.cu[i] / p.con_scale[i]);
+            let (l, u) = (p.cl_unscaled[i], p.cu_unscaled[i]);
             v = v.max(l - c).max(c - u);
         }
         for j in 0..p.n {

@@ -67,6 +67,10 @@ pub(crate) struct ProblemData<'a> {
     /// Relaxed, scaled row bounds.
     pub(crate) cl: Vec<f64>,
     pub(crate) cu: Vec<f64>,
+    /// `cl[i] / con_scale[i]` and `cu[i] / con_scale[i]` (the unscaled relaxed bounds, as the
+    /// unscaled violation divides them), kept up to date by [`ProblemData::set_scaling`].
+    pub(crate) cl_unscaled: Vec<f64>,
+    pub(crate) cu_unscaled: Vec<f64>,
     pub(crate) xkind: Vec<Kind>,
     pub(crate) ckind: Vec<Kind>,
     /// Unrelaxed, unscaled bounds (for the reported violation).
@@ -168,6 +172,9 @@ impl<'a> ProblemData<'a> {
             con_scale: vec![1.0; m],
             xl,
             xu,
+            // x / 1 is x exactly: the unscaled bounds before any scaling.
+            cl_unscaled: cl.clone(),
+            cu_unscaled: cu.clone(),
             cl,
             cu,
             xkind,
@@ -208,6 +215,15 @@ impl<'a> ProblemData<'a> {
                 self.cl[i] *= s;
                 self.cu[i] *= s;
             }
+        }
+        self.unscale_bounds();
+    }
+
+    /// Recomputes [`ProblemData::cl_unscaled`] and [`ProblemData::cu_unscaled`].
+    fn unscale_bounds(&mut self) {
+        for i in 0..self.m {
+            self.cl_unscaled[i] = self.cl[i] / self.con_scale[i];
+            self.cu_unscaled[i] = self.cu[i] / self.con_scale[i];
         }
     }
 
@@ -303,5 +319,66 @@ impl<'a> ProblemData<'a> {
         for (k, (&r, &c)) in self.jac_rows.iter().zip(self.jac_cols).enumerate() {
             out[c] += jac[k] * y[r];
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ampl::parse_model;
+    use crate::check::NlpCallbacks;
+    use crate::NlProblem;
+
+    /// After the gradient-based scaling, the unscaled bounds are bitwise the quotients the
+    /// unscaled violation used to compute (`cl / con_scale`, `cu / con_scale`), on a problem
+    /// with one scaled row (gradient 1000 > 100, bounds that `(b·s)/s` moves by an ulp) and
+    /// one unscaled one.
+    #[test]
+    fn unscaled_bounds_are_the_quotients_of_the_scaled_ones() {
+        let f = parse_model(
+            "var x := 1; var y := 1;
+             minimize f: x^2 + y^2;
+             s.t. steep: 1.7 <= 1000 * x + 700 * y <= 123.456;
+             s.t. flat: 0.1 <= x - y <= 0.7;",
+            None,
+        )
+        .unwrap();
+        let p = NlProblem::new(&f).unwrap();
+        let (jac_rows, jac_cols) = p.jacobian_structure();
+        let (hess_rows, hess_cols) = p.hessian_structure();
+        let pattern = KktPattern {
+            n: p.num_vars(),
+            m: p.num_cons(),
+            hess_rows,
+            hess_cols,
+            jac_rows,
+            jac_cols,
+        };
+        let settings = Settings::default();
+        let mut data = ProblemData::new(&p, &pattern, &settings).unwrap();
+        let (cl_before, cu_before) = (data.cl.clone(), data.cu.clone());
+        data.set_scaling(&[1.0, 1.0], 100.0);
+        assert!(
+            data.con_scale.iter().any(|&s| s < 1.0),
+            "{:?}",
+            data.con_scale
+        );
+        assert!(
+            data.con_scale.iter().any(|&s| s == 1.0),
+            "{:?}",
+            data.con_scale
+        );
+        for i in 0..data.m {
+            let (l, u) = (
+                data.cl[i] / data.con_scale[i],
+                data.cu[i] / data.con_scale[i],
+            );
+            assert_eq!(data.cl_unscaled[i].to_bits(), l.to_bits(), "row {i}");
+            assert_eq!(data.cu_unscaled[i].to_bits(), u.to_bits(), "row {i}");
+        }
+        // Scaling and unscaling moved these bounds by an ulp: the unscaled bounds are not
+        // simply the bounds before scaling.
+        assert_ne!(data.cl_unscaled[0].to_bits(), cl_before[0].to_bits());
+        assert_ne!(data.cu_unscaled[0].to_bits(), cu_before[0].to_bits());
     }
 }

@@ -488,22 +488,39 @@ impl SparseLdl {
             let (slots, tail) = rest.split_at(block.len().min(rest.len()));
             rest = tail;
             for (&slot, &val) in slots.iter().zip(block) {
-                a[slot] += val;
+                debug_assert!(slot < a.len());
+                // SAFETY: `build_triangle` made every slot of `map` an index of the stored
+                // triangle's entries, and `a_val` has one value per entry.
+                unsafe { *a.get_unchecked_mut(slot) += val };
             }
         }
     }
 
     /// `out = b − A x` for the stored (permuted, one-triangle) matrix; returns `‖out‖∞`.
+    ///
+    /// # Panics
+    /// If `x`, `b` or `out` is not of the matrix's dimension.
     fn residual(&self, x: &[f64], b: &[f64], out: &mut [f64]) -> f64 {
+        let dim = self.a_sym.ncols();
+        assert!(
+            x.len() == dim && self.a_sym.nrows() == dim,
+            "KKT residual: vector of another dimension"
+        );
         out.copy_from_slice(b);
         let (col_ptr, row_idx) = (self.a_sym.col_ptr(), self.a_sym.row_idx());
         for (j, &xj) in x.iter().enumerate() {
             let range = col_ptr[j]..col_ptr[j + 1];
             let mut acc = 0.0;
             for (&i, &a) in row_idx[range.clone()].iter().zip(&self.a_val[range]) {
-                out[i] -= a * xj;
-                if i != j {
-                    acc += a * x[i];
+                debug_assert!(i < dim);
+                // SAFETY: i is a row index of the square compressed-column matrix `a_sym`
+                // (faer's invariant: row indices < nrows = dim), and x and out have length
+                // dim (asserted above; `copy_from_slice` checked out against b).
+                unsafe {
+                    *out.get_unchecked_mut(i) -= a * xj;
+                    if i != j {
+                        acc += a * *x.get_unchecked(i);
+                    }
                 }
             }
             out[j] -= acc;
@@ -514,7 +531,14 @@ impl SparseLdl {
 
 /// Infinity norm (max row sum) of a symmetric matrix stored as one triangle; `rowsum` is
 /// workspace of length `ncols`.
+///
+/// # Panics
+/// If `a` is not square with `rowsum.len()` columns.
 fn sym_norm_inf(a: SparseColMatRef<'_, usize, f64>, rowsum: &mut [f64]) -> f64 {
+    assert!(
+        a.nrows() == rowsum.len() && a.ncols() == rowsum.len(),
+        "row sums of a matrix of another dimension"
+    );
     rowsum.iter_mut().for_each(|s| *s = 0.0);
     let (col_ptr, row_idx, val) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
     for j in 0..a.ncols() {
@@ -522,7 +546,10 @@ fn sym_norm_inf(a: SparseColMatRef<'_, usize, f64>, rowsum: &mut [f64]) -> f64 {
         let mut off = 0.0;
         for (&i, &v) in row_idx[range.clone()].iter().zip(&val[range]) {
             let v = v.abs();
-            rowsum[i] += v;
+            debug_assert!(i < rowsum.len());
+            // SAFETY: row indices of a compressed-column matrix are < nrows (faer's
+            // invariant), and nrows = rowsum.len() (asserted above).
+            unsafe { *rowsum.get_unchecked_mut(i) += v };
             if i != j {
                 off += v;
             }
