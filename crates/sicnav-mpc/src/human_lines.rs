@@ -9,7 +9,9 @@
 //!   `v_prev·(cosθ, sinθ)`;
 //! * against a wall segment: `[p_A, v_A]` (4).
 
-use sicnav_orca::{agent_line, AgentPair, Dual2, Line, OrcaOptions, Real, Vector2};
+use sicnav_orca::{
+    agent_line, AgentLineKind, AgentPair, CollisionBranch, Dual2, Line, OrcaOptions, Real, Vector2,
+};
 
 use crate::config::OrcaModel;
 use crate::static_line::static_segment_line;
@@ -233,9 +235,9 @@ impl AgentCoordinates {
         c
     }
 
-    /// The line in `q` on the scalar `T` (the `q` seeded by the caller), not invalidated, and
-    /// whether [`sicnav_orca::invalidate_if_outside`] would move it.
-    fn line<T: Real>(&self, q: [T; 4], p: &LineParams) -> (Line<T>, bool) {
+    /// The line in `q` on the scalar `T` (the `q` seeded by the caller), not invalidated,
+    /// whether [`sicnav_orca::invalidate_if_outside`] would move it, and its branch.
+    fn line<T: Real>(&self, q: [T; 4], p: &LineParams) -> (Line<T>, bool, AgentLineKind) {
         let va = Vector2::new(T::from_f64(self.va[0]), T::from_f64(self.va[1]));
         let pair = AgentPair {
             relative_position: Vector2::new(q[0], q[1]),
@@ -243,8 +245,8 @@ impl AgentCoordinates {
             velocity: va,
             combined_radius: T::from_f64(self.radius),
         };
-        let options = OrcaOptions::<T>::sicnav_reference().with_line_invalidation_radius(None);
-        let (line, _) = agent_line(
+        let options = Self::options::<T>();
+        let (line, kind) = agent_line(
             &pair,
             T::from_f64(p.inv_tau),
             T::from_f64(p.dt),
@@ -257,7 +259,13 @@ impl AgentCoordinates {
         let dot = d.x.to_f64() * pt.x.to_f64() + d.y.to_f64() * pt.y.to_f64();
         let pt_sq = pt.x.to_f64() * pt.x.to_f64() + pt.y.to_f64() * pt.y.to_f64();
         let invalid = dot * dot + rho * rho - pt_sq < 0.0;
-        (line, invalid)
+        (line, invalid, kind)
+    }
+
+    /// The reference's ORCA options without the invalidation (tested on the values by
+    /// [`AgentCoordinates::line`]).
+    fn options<T: Real>() -> OrcaOptions<T> {
+        OrcaOptions::<T>::sicnav_reference().with_line_invalidation_radius(None)
     }
 
     /// `∇_θ F = Dᵀ g` for a φ-gradient `g`.
@@ -287,30 +295,146 @@ impl AgentCoordinates {
                 };
                 let (v0, v1, v2) = (entry(h[0]), entry(h[1]), entry(h[2]));
                 o0[t][s] = v0;
-                o0[s][t] = v0;
                 o1[t][s] = v1;
-                o1[s][t] = v1;
                 o2[t][s] = v2;
-                o2[s][t] = v2;
             }
         }
         for &(k, t, s, d) in &self.second[..self.n_second] {
+            let (t, s) = (t.max(s), t.min(s));
             for (o, gi) in [&mut *o0, &mut *o1, &mut *o2].into_iter().zip(g) {
                 o[t][s] += gi[k] * d;
-                o[s][t] += gi[k] * d;
             }
         }
     }
 }
 
 /// Jet of an agent line (see [`AgentCoordinates`]), entries `[..arity]`.
-#[allow(clippy::needless_range_loop)] // `a` indexes the q block of several matrices
+///
+/// Every branch that the reference's options take depends on two of the four coordinates
+/// `q = (r, w)` only, so the φ-jets come from the line on a [`Dual2<2>`] (a third of the work
+/// of [`Dual2<4>`]) and closed-form terms ([`agent_phi_jets_2`]); a degenerate point (a
+/// non-finite jet: coincident agents, `w = r/τ`) takes the four-variable jets
+/// ([`agent_phi_jets_4`]).
 fn agent_jet_into(kind: LineKind, th: &[f64], p: &LineParams, jet: &mut LineJet) {
     let c = AgentCoordinates::new(kind, th, p);
-    let q: [Dual2<4>; 4] = std::array::from_fn(|i| Dual2::variable(c.q[i], i));
-    let (line, invalid) = c.line(q, p);
+    let (n, g, h) = agent_phi_jets_2(&c, p).unwrap_or_else(|| agent_phi_jets_4(&c, p));
+    jet.n = n;
+    let LineJet { dn, db, hn, hb, .. } = jet;
+    let [dn0, dn1] = dn;
+    c.gradient(&g[0], dn0);
+    c.gradient(&g[1], dn1);
+    c.gradient(&g[2], db);
+    let [hn0, hn1] = hn;
+    c.hessians([&g[0], &g[1], &g[2]], [&h[0], &h[1], &h[2]], [hn0, hn1, hb]);
+}
+
+/// The normal, and the φ-gradients and φ-Hessians of `n_x`, `n_y` and `b` (`φ = (q, v_A)`,
+/// six entries) of an agent line.
+type PhiJets = ([f64; 2], [[f64; 6]; 3], [[[f64; 6]; 6]; 3]);
+
+/// [`PhiJets`] from a [`Dual2<2>`] line, by the branch the values take (`None` for another
+/// branch or a non-finite jet):
+/// - legs and the collision branch (`ProtrusionSquared`): the direction depends on `r` alone,
+///   and `u = d(d·w) − w` (legs) or `c(r) + d(d·(w − c(r))) − w` (collision), so with
+///   `n = d^⊥` (`n·d = 0`) the offset is `b = n(r)·v_A + ½k(r) − ½n(r)·w` (`k = 0` or `n·c`).
+///   The line on `r` seeded (`w` held) gives `n` and `b` in `r`; then `∂b/∂w = −½n`,
+///   `∂²b/∂r∂w = −½∂n/∂r`, `∂²b/∂w² = 0`;
+/// - the cut-off circle: `d` and `u` are functions of `w − r/τ` alone, so the line on `w`
+///   seeded (`r` held) gives the derivatives in `w`, and `∂/∂r = −(1/τ)∂/∂w`.
+///
+/// In both cases `∂b/∂v_A = n` and `∂²b/∂v_A∂q = ∂n/∂q`. Test:
+/// `two_variable_jets_match_the_four_variable_ones`.
+#[allow(clippy::needless_range_loop)] // `a`, `b` index the q blocks of several matrices
+fn agent_phi_jets_2(c: &AgentCoordinates, p: &LineParams) -> Option<PhiJets> {
+    let (_, invalid, kind) = c.line(c.q, p);
+    let seed_position = match kind {
+        AgentLineKind::LeftLeg | AgentLineKind::RightLeg => true,
+        AgentLineKind::Collision
+            if AgentCoordinates::options::<f64>().collision_branch
+                == CollisionBranch::ProtrusionSquared =>
+        {
+            true
+        }
+        AgentLineKind::CutoffCircle => false,
+        AgentLineKind::Collision => return None,
+    };
+    let off = if seed_position { 0 } else { 2 };
+    let q: [Dual2<2>; 4] = std::array::from_fn(|i| {
+        if (off..off + 2).contains(&i) {
+            Dual2::variable(c.q[i], i - off)
+        } else {
+            Dual2::constant(c.q[i])
+        }
+    });
+    let (line, _, kind2) = c.line(q, p);
+    if kind2 != kind {
+        return None;
+    }
     let n = line.normal();
-    jet.n = [n.x.re, n.y.re];
+    let b = n.dot(line.point);
+    let nv = [n.x, n.y];
+    if !(nv.iter().all(|d| d.is_finite()) && (invalid || b.is_finite())) {
+        return None;
+    }
+    let mut g = [[0.0; 6]; 3];
+    let mut h = [[[0.0; 6]; 6]; 3];
+    // The jets in the two seeded coordinates, carried to q (`r` = q[0..2], `w` = q[2..4]).
+    let put = |out: usize, f: &Dual2<2>, g: &mut [[f64; 6]; 3], h: &mut [[[f64; 6]; 6]; 3]| {
+        if seed_position {
+            for a in 0..2 {
+                g[out][a] = f.du[a];
+                for b in 0..2 {
+                    h[out][a][b] = f.hess[a][b];
+                }
+            }
+        } else {
+            let s = p.inv_tau;
+            for a in 0..2 {
+                g[out][a] = -s * f.du[a];
+                g[out][2 + a] = f.du[a];
+                for b in 0..2 {
+                    let fab = f.hess[a][b];
+                    h[out][a][b] = s * s * fab;
+                    h[out][a][2 + b] = -s * fab;
+                    h[out][2 + a][b] = -s * fab;
+                    h[out][2 + a][2 + b] = fab;
+                }
+            }
+        }
+    };
+    put(0, &n.x, &mut g, &mut h);
+    put(1, &n.y, &mut g, &mut h);
+    if !invalid {
+        put(2, &b, &mut g, &mut h);
+        if seed_position {
+            // The w-terms of b = n(r)·v_A + ½k(r) − ½n(r)·w.
+            for (cc, nc) in nv.iter().enumerate() {
+                g[2][2 + cc] = -0.5 * nc.re;
+                for a in 0..2 {
+                    h[2][a][2 + cc] = -0.5 * nc.du[a];
+                    h[2][2 + cc][a] = -0.5 * nc.du[a];
+                }
+            }
+        }
+        // The v_A terms: ∂b/∂v_A = n, ∂²b/∂v_A∂q = ∂n/∂q.
+        for cc in 0..2 {
+            g[2][4 + cc] = nv[cc].re;
+            for a in 0..4 {
+                h[2][4 + cc][a] = g[cc][a];
+                h[2][a][4 + cc] = g[cc][a];
+            }
+        }
+    }
+    Some(([n.x.re, n.y.re], g, h))
+}
+
+/// [`PhiJets`] from the line on a [`Dual2<4>`] in `q` (every branch; the reference for
+/// [`agent_phi_jets_2`]).
+#[allow(clippy::needless_range_loop)] // `a` indexes the q block of several matrices
+fn agent_phi_jets_4(c: &AgentCoordinates, p: &LineParams) -> PhiJets {
+    let q: [Dual2<4>; 4] = std::array::from_fn(|i| Dual2::variable(c.q[i], i));
+    let (line, invalid, _) = c.line(q, p);
+    let n = line.normal();
     // φ-gradients and φ-Hessians of n_x, n_y (functions of q alone) and b.
     let mut g = [[0.0; 6]; 3];
     let mut h = [[[0.0; 6]; 6]; 3];
@@ -335,13 +459,7 @@ fn agent_jet_into(kind: LineKind, th: &[f64], p: &LineParams, jet: &mut LineJet)
             h[2][a][5] = n.y.du[a];
         }
     }
-    let LineJet { dn, db, hn, hb, .. } = jet;
-    let [dn0, dn1] = dn;
-    c.gradient(&g[0], dn0);
-    c.gradient(&g[1], dn1);
-    c.gradient(&g[2], db);
-    let [hn0, hn1] = hn;
-    c.hessians([&g[0], &g[1], &g[2]], [&h[0], &h[1], &h[2]], [hn0, hn1, hb]);
+    ([n.x.re, n.y.re], g, h)
 }
 
 /// The jet of the line of `kind` at `θ` (entries past the arity zero).
@@ -349,6 +467,15 @@ fn agent_jet_into(kind: LineKind, th: &[f64], p: &LineParams, jet: &mut LineJet)
 pub(crate) fn line_jet(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
     let mut jet = LineJet::default();
     line_jet_into(kind, th, p, &mut jet);
+    // The upper triangles from the lower ones.
+    for t in 0..MAX_THETA {
+        for s in 0..t {
+            for c in 0..2 {
+                jet.hn[c][s][t] = jet.hn[c][t][s];
+            }
+            jet.hb[s][t] = jet.hb[t][s];
+        }
+    }
     jet
 }
 
@@ -400,6 +527,75 @@ mod tests {
 
     fn params() -> LineParams {
         LineParams::new(&OrcaModel::default(), 0.25)
+    }
+
+    /// The two-variable jets of every agent-line branch against the four-variable ones (the
+    /// same derivatives with a different rounding), and the same normal bit for bit.
+    #[test]
+    fn two_variable_jets_match_the_four_variable_ones() {
+        let p = params();
+        let mut seed = 7u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut hits = std::collections::HashMap::new();
+        for kind in [LineKind::Human, LineKind::Robot] {
+            // Positions spread for legs and cut-offs, close for collisions; fast velocities
+            // for invalidated lines.
+            for (spread, speed) in [(3.0, 3.0), (0.8, 3.0), (3.0, 80.0)] {
+                for _ in 0..400 {
+                    let mut th: Vec<f64> = (0..kind.arity()).map(|_| speed * rnd()).collect();
+                    for i in [0, 1, 4, 5] {
+                        th[i] = spread * rnd();
+                    }
+                    if kind == LineKind::Robot {
+                        let a: f64 = 6.0 * rnd();
+                        th[6] = a.sin();
+                        th[7] = a.cos();
+                    }
+                    let c = AgentCoordinates::new(kind, &th, &p);
+                    let (_, invalid, branch) = c.line(c.q, &p);
+                    let Some((n2, g2, h2)) = agent_phi_jets_2(&c, &p) else {
+                        continue;
+                    };
+                    *hits.entry((format!("{branch:?}"), invalid)).or_insert(0) += 1;
+                    let (n4, g4, h4) = agent_phi_jets_4(&c, &p);
+                    assert_eq!(n2.map(f64::to_bits), n4.map(f64::to_bits));
+                    let close = |a: f64, b: f64| (a - b).abs() <= 1e-11 * (1.0 + b.abs());
+                    for out in 0..3 {
+                        for a in 0..6 {
+                            assert!(
+                                close(g2[out][a], g4[out][a]),
+                                "{branch:?} {invalid} g[{out}][{a}]: {} vs {}",
+                                g2[out][a],
+                                g4[out][a]
+                            );
+                            for b in 0..6 {
+                                assert!(
+                                    close(h2[out][a][b], h4[out][a][b]),
+                                    "{branch:?} {invalid} h[{out}][{a}][{b}]: {} vs {}",
+                                    h2[out][a][b],
+                                    h4[out][a][b]
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        for branch in [
+            AgentLineKind::LeftLeg,
+            AgentLineKind::RightLeg,
+            AgentLineKind::CutoffCircle,
+            AgentLineKind::Collision,
+        ] {
+            let count = hits.get(&(format!("{branch:?}"), false)).copied();
+            assert!(count.unwrap_or(0) >= 20, "{hits:?}");
+        }
+        assert!(hits.keys().any(|&(_, invalid)| invalid), "{hits:?}");
     }
 
     /// The jets' first and second derivatives against central differences of the values.

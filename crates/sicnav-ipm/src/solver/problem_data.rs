@@ -221,9 +221,9 @@ impl<'a> ProblemData<'a> {
 
     /// Recomputes [`ProblemData::cl_unscaled`] and [`ProblemData::cu_unscaled`].
     fn unscale_bounds(&mut self) {
-        for i in 0..self.m {
-            self.cl_unscaled[i] = self.cl[i] / self.con_scale[i];
-            self.cu_unscaled[i] = self.cu[i] / self.con_scale[i];
+        for (i, &scale) in self.con_scale.iter().enumerate() {
+            self.cl_unscaled[i] = self.cl[i] / scale;
+            self.cu_unscaled[i] = self.cu[i] / scale;
         }
     }
 
@@ -368,11 +368,8 @@ mod tests {
             "{:?}",
             data.con_scale
         );
-        for i in 0..data.m {
-            let (l, u) = (
-                data.cl[i] / data.con_scale[i],
-                data.cu[i] / data.con_scale[i],
-            );
+        for (i, &scale) in data.con_scale.iter().enumerate() {
+            let (l, u) = (data.cl[i] / scale, data.cu[i] / scale);
             assert_eq!(data.cl_unscaled[i].to_bits(), l.to_bits(), "row {i}");
             assert_eq!(data.cu_unscaled[i].to_bits(), u.to_bits(), "row {i}");
         }
