@@ -122,7 +122,9 @@ pub(crate) fn line_value(kind: LineKind, th: &[f64], p: &LineParams) -> ([f64; 2
 
 /// Normal and the first and second derivatives of the normal and the offset with respect to
 /// `θ` (entries past the arity are zero from `line_jet`; [`line_jet_into`] leaves them as they
-/// were). The group Jacobian reads `n`, `dn`, `db`; the group Hessian `dn`, `hn`, `hb`.
+/// were). The group Jacobian reads `n`, `dn`, `db`; the group Hessian `dn` and the lower
+/// triangles (`[t][s]`, `s ≤ t`) of `hn`, `hb`, the only ones an agent line's jet writes (a
+/// wall line's writes both).
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct LineJet {
     /// The normal `n`.
@@ -276,8 +278,9 @@ impl AgentCoordinates {
     }
 
     /// `∇²_θ F = Dᵀ h D + Σ_k g_k ∇²_θ φ_k` for a φ-gradient `g` and φ-Hessian `h`, for the
-    /// three outputs `n_x`, `n_y`, `b` at once (they share `D`). Columns with a single entry
-    /// are padded with a zero coefficient, so every entry is the same four products.
+    /// three outputs `n_x`, `n_y`, `b` at once (they share `D`), into the lower triangles
+    /// (`[t][s]`, `s ≤ t`) of `out`. Columns with a single entry are padded with a zero
+    /// coefficient, so every entry is the same four products.
     fn hessians(
         &self,
         g: [&[f64; 6]; 3],
@@ -462,7 +465,8 @@ fn agent_phi_jets_4(c: &AgentCoordinates, p: &LineParams) -> PhiJets {
     ([n.x.re, n.y.re], g, h)
 }
 
-/// The jet of the line of `kind` at `θ` (entries past the arity zero).
+/// The jet of the line of `kind` at `θ` (entries past the arity zero; the Hessians' upper
+/// triangles mirrored from the lower ones).
 #[cfg(test)]
 pub(crate) fn line_jet(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
     let mut jet = LineJet::default();
@@ -480,8 +484,9 @@ pub(crate) fn line_jet(kind: LineKind, th: &[f64], p: &LineParams) -> LineJet {
 }
 
 /// The jet of the line of `kind` at `θ` into `jet`: the entries up to the arity `len(θ)`
-/// (and `n`) are overwritten, the others left as they are (a reused buffer is not zeroed:
-/// the group Hessian reads only the arity's entries).
+/// (and `n`) are overwritten, of `hn` and `hb` at least the lower triangles, the others left
+/// as they are (a reused buffer is not zeroed: the group Hessian reads only the arity's
+/// entries, and of the Hessians only the lower triangles).
 pub(crate) fn line_jet_into(kind: LineKind, th: &[f64], p: &LineParams, jet: &mut LineJet) {
     match kind {
         LineKind::Human | LineKind::Robot => agent_jet_into(kind, th, p, jet),
