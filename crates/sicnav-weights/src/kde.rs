@@ -154,8 +154,10 @@ fn step_scores(
             *m += v / n as f64;
         }
     }
-    // C/b² (summed over the points in order), then the jitter.
-    let mut m = Matrix::zeros(dim, dim);
+    // C/b² (summed over the points in order), then the jitter. Only the upper triangle is
+    // summed and then mirrored: `dr·dc·scale` and `dc·dr·scale` are the same number (the
+    // product commutes exactly), so every entry has the bits of the full double loop.
+    let mut upper = vec![0.0; dim * dim];
     if n > 1 {
         let scale = 1.0 / ((n - 1) as f64 * b * b);
         let mut dev = vec![0.0; dim];
@@ -163,14 +165,21 @@ fn step_scores(
             for ((d, xr), mr) in dev.iter_mut().zip(x).zip(&mean) {
                 *d = xr - mr;
             }
-            for (r, &dr) in dev.iter().enumerate() {
-                for (c, &dc) in dev.iter().enumerate() {
-                    m.add(r, c, dr * dc * scale);
+            // (`max(1)`: an empty crowd has no coordinates and no chunks.)
+            for (r, (row, &dr)) in upper.chunks_mut(dim.max(1)).zip(&dev).enumerate() {
+                for (entry, &dc) in row[r..].iter_mut().zip(&dev[r..]) {
+                    *entry += dr * dc * scale;
                 }
             }
         }
     }
+    let mut m = Matrix::zeros(dim, dim);
     for r in 0..dim {
+        for c in r..dim {
+            let v = upper[r * dim + c];
+            m.set(r, c, v);
+            m.set(c, r, v);
+        }
         m.add(r, r, jitter);
     }
     let a = spd_inverse(&m, "KDE C/b² + jitter·I")?;
@@ -225,8 +234,18 @@ fn kernel_sums(y: &[f64], n: usize, dim: usize) -> Vec<f64> {
     let window = CUTOFF.sqrt() * (1.0 + 1e-9);
     let first = |i: usize| y[i * dim];
     // Points whose first coordinate is not finite never count (their ‖z‖² is ∞ or NaN).
-    let mut order: Vec<usize> = (0..n).filter(|&i| first(i).is_finite()).collect();
-    order.sort_by(|&p, &q| first(p).total_cmp(&first(q)).then(p.cmp(&q)));
+    // Sorted by (y_0, index): the key of `f64::total_cmp` (its documented bit transform)
+    // with the index, a total order, so the unstable sort gives the one permutation.
+    let total_key = |v: f64| {
+        let bits = v.to_bits() as i64;
+        bits ^ ((((bits >> 63) as u64) >> 1) as i64)
+    };
+    let mut keyed: Vec<(i64, usize)> = (0..n)
+        .filter(|&i| first(i).is_finite())
+        .map(|i| (total_key(first(i)), i))
+        .collect();
+    keyed.sort_unstable();
+    let order: Vec<usize> = keyed.into_iter().map(|(_, i)| i).collect();
     let m = order.len();
     // Sorted positions r + 1..hi[r] lie within `window` above position r.
     let mut hi = vec![0usize; m];
