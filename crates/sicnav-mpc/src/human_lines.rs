@@ -534,18 +534,24 @@ mod tests {
         LineParams::new(&OrcaModel::default(), 0.25)
     }
 
+    /// Uniform draws in [−0.5, 0.5) from a 64-bit linear congruential generator (Knuth's MMIX
+    /// constants) seeded with `seed`: reproducible without a dependency.
+    fn uniform(seed: u64) -> impl FnMut() -> f64 {
+        let mut state = seed;
+        move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        }
+    }
+
     /// The two-variable jets of every agent-line branch against the four-variable ones (the
     /// same derivatives with a different rounding), and the same normal bit for bit.
     #[test]
     fn two_variable_jets_match_the_four_variable_ones() {
         let p = params();
-        let mut seed = 7u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rnd = uniform(7);
         let mut hits = std::collections::HashMap::new();
         for kind in [LineKind::Human, LineKind::Robot] {
             // Positions spread for legs and cut-offs, close for collisions; fast velocities
@@ -613,13 +619,7 @@ mod tests {
             LineKind::Robot,
             LineKind::Wall([-0.875, -3.0], [-0.875, 3.0]),
         ];
-        let mut seed = 99u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rnd = uniform(99);
         let mut checked = 0;
         for kind in kinds {
             for _ in 0..300 {
@@ -703,13 +703,7 @@ mod tests {
     #[allow(clippy::needless_range_loop)]
     fn reduced_agent_jets_match_direct_seeding() {
         let p = params();
-        let mut seed = 7u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rnd = uniform(7);
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()));
         let mut invalidated = 0;
         for kind in [LineKind::Human, LineKind::Robot] {
