@@ -194,7 +194,7 @@ fn main() {
     let mut st: Vec<f64> = r.iter().map(|x| 1e3 * x.solve_time).collect();
     println!(
         "solve time ms: median {:.2} p99 {:.2}",
-        percentile(&mut st.clone(), 0.5),
+        percentile(&mut st, 0.5),
         percentile(&mut st, 0.99)
     );
     let mut it: Vec<f64> = r.iter().map(|x| x.iterations as f64).collect();
@@ -232,17 +232,17 @@ fn main() {
     println!("restoration (solves, restoration iterations, all iterations): {restored:?}");
     println!(
         "planner time ms: median {:.2} p99 {:.2} max {:.2}; iterations mean {:.2} median {} p99 {} max {}",
-        percentile(&mut t.clone(), 0.5),
-        percentile(&mut t.clone(), 0.99),
+        percentile(&mut t, 0.5),
+        percentile(&mut t, 0.99),
         percentile(&mut t, 1.0),
         it.iter().sum::<f64>() / it.len().max(1) as f64,
-        percentile(&mut it.clone(), 0.5),
-        percentile(&mut it.clone(), 0.99),
+        percentile(&mut it, 0.5),
+        percentile(&mut it, 0.99),
         percentile(&mut it, 1.0)
     );
     println!(
         "complementarity |a·b| median {:.2e} max {:.2e}; warm-start QP failures {}",
-        percentile(&mut cp.clone(), 0.5),
+        percentile(&mut cp, 0.5),
         percentile(&mut cp, 1.0),
         r.iter().map(|x| x.warm_start_failures).sum::<usize>()
     );
@@ -303,11 +303,11 @@ fn main() {
         let easy: Vec<f64> = q.iter().copied().filter(|&v| v < HARD as f64).collect();
         println!(
             "iterations p10 {} p25 {} p50 {} p75 {} p90 {} p95 {}; mean below {HARD}: {:.3}",
-            percentile(&mut q.clone(), 0.1),
-            percentile(&mut q.clone(), 0.25),
-            percentile(&mut q.clone(), 0.5),
-            percentile(&mut q.clone(), 0.75),
-            percentile(&mut q.clone(), 0.9),
+            percentile(&mut q, 0.1),
+            percentile(&mut q, 0.25),
+            percentile(&mut q, 0.5),
+            percentile(&mut q, 0.75),
+            percentile(&mut q, 0.9),
             percentile(&mut q, 0.95),
             easy.iter().sum::<f64>() / easy.len().max(1) as f64
         );
@@ -326,7 +326,7 @@ fn main() {
         println!(
             "verification: {} checked, |v_MPC − v_QP| median {:.2e} p99 {:.2e} max {:.2e}, {} above 1e-3",
             ver.len(),
-            percentile(&mut v.clone(), 0.5),
+            percentile(&mut v, 0.5),
             percentile(&mut v, 0.99),
             max,
             ver.iter().filter(|&&e| e > 1e-3).count()
@@ -341,13 +341,13 @@ fn main() {
                     .push(v.max_velocity_error);
             }
         }
-        for (status, v) in by_status {
+        for (status, mut v) in by_status {
             println!(
                 "  {status}: {} checked, median {:.2e} p99 {:.2e} max {:.2e}, {} above 1e-3",
                 v.len(),
-                percentile(&mut v.clone(), 0.5),
-                percentile(&mut v.clone(), 0.99),
-                percentile(&mut v.clone(), 1.0),
+                percentile(&mut v, 0.5),
+                percentile(&mut v, 0.99),
+                percentile(&mut v, 1.0),
                 v.iter().filter(|&&e| e > 1e-3).count()
             );
         }
