@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release -p sicnav-mpc --example closed_loop -- [planner] [episodes] [record.json]`
 //! (defaults `sicnav-cvg`, 10; env `FIRST=i` starts at episode i; `VERIFY`, `PENALTY`, `CTOL`,
-//! `SLACK_Z`, `SLACK_LIN`, `GOAL_H`, `HUMAN_VMAX`, `TURN_RATE`, `TRO_COST` (the T-RO cost), `HORIZON` (N), `MAX_ITER`, `BUDGET_MS`, `OLD_SOLVER` (the solver options before 2026-12-22), `SOLVER_TOL`, `WS_PUSH`, `WS_MU`, `STALL_ITER`, `STALL_TOL`, `PAIR_DUALS=0|1`, `SHIFT_DUALS=0|1`, `LIFT=0|1`, `COLD_START=orca|single`, `TRACE=i` change the configuration or print episode i). With a third argument the observations are written there
+//! `SLACK_Z`, `SLACK_LIN`, `GOAL_H`, `HUMAN_VMAX`, `TURN_RATE`, `TRO_COST` (the T-RO cost), `HORIZON` (N), `MAX_ITER`, `ACCEPT_VIOL` (the acceptance's largest violation), `BUDGET_MS`, `OLD_SOLVER` (the solver options before 2026-12-22), `SOLVER_TOL`, `WS_PUSH`, `WS_MU`, `STALL_ITER`, `STALL_TOL`, `PAIR_DUALS=0|1`, `SHIFT_DUALS=0|1`, `LIFT=0|1`, `COLD_START=orca|single`, `TRACE=i` change the configuration or print episode i). With a third argument the observations are written there
 //! (one JSON line each: robot, goal, humans, walls) for offline solve-time measurements.
 
 use std::io::Write;
@@ -153,6 +153,7 @@ fn main() {
         };
     }
     set_from_env(&mut config.max_iterations, "MAX_ITER");
+    set_from_env(&mut config.acceptance_violation, "ACCEPT_VIOL");
     if let Some(ms) = env("BUDGET_MS") {
         config.time_budget = std::time::Duration::from_millis(ms);
     }

@@ -344,7 +344,8 @@ pub struct MpcConfig {
     /// Tolerances and warm-start settings of the solver.
     #[serde(default)]
     pub solver: SolverOptions,
-    /// Acceptance: largest constraint violation of an accepted solution (§1.9: 5e-2).
+    /// Acceptance: largest constraint violation of an accepted solution (§1.9: 5e-2; the
+    /// T-RO code's 1e-3 in [`MpcConfig::sicnav_tro`], §1.12).
     pub acceptance_violation: f64,
     /// Use the reference's initial state: `v_prev = +‖velocity‖`, `ω_prev = 0` (§1.2).
     pub bug_compatible_initial_state: bool,
@@ -410,8 +411,17 @@ impl MpcConfig {
     /// penalties 1e9, IPOPT. The RA-L weights' turn rate `r_ω = 50` is what leaves the robot
     /// beside the goal in a point-stabilisation minimum (Table II notes in docs/mpc.md);
     /// with `R = 0.1` it turns.
+    ///
+    /// Acceptance as in the T-RO code (§1.12): a solution is kept only with a constraint
+    /// violation below 1e-3, IPOPT's `acceptable_constr_viol_tol` and the `inf_pr < 1e-3`
+    /// its callback asks of an iterate kept at `Maximum_Iterations_Exceeded`, instead of the
+    /// acados code's 5e-2 (§1.9). An iteration-limited solve between the two planned the
+    /// one contact step this preset had in 500 reference episodes (docs/mpc.md).
     pub fn sicnav_tro() -> Self {
-        Self::sicnav_np().with_tro_cost()
+        MpcConfig {
+            acceptance_violation: 1e-3,
+            ..Self::sicnav_np().with_tro_cost()
+        }
     }
 
     /// This configuration with the T-RO code's cost: [`Weights::tro`] and no Δt scaling of

@@ -161,6 +161,22 @@ fn sicnav_tro_reaches_the_goal_of_episode_32() {
     );
 }
 
+/// Episode 2 of the reference corridor: with the acados code's acceptance (violation ≤ 5e-2,
+/// §1.9) SICNav-T-RO kept an iteration-limited solve of violation 2.8e-2 at t = 0.5 s that
+/// planned a 10.6 cm separation violation, and touched a human (−2.2 cm) at the next step;
+/// the T-RO code's 1e-3 (§1.12) falls back to the warm start there instead.
+#[test]
+fn sicnav_tro_passes_episode_2_without_contact() {
+    let scenario = ScenarioConfig::reference();
+    let mut p = MpcPlanner::new("sicnav-tro", slow(MpcConfig::sicnav_tro())).expect("config");
+    let e = run_episode(&scenario, 2, &mut p as &mut dyn Planner).expect("run");
+    assert!(
+        e.metrics.success && e.metrics.collision_steps == 0,
+        "{:?}",
+        e.metrics
+    );
+}
+
 /// Episodes with one planner give the actions of new planners: `reset` forgets the
 /// plan, the history, the solver state and re-seeds the built-in predictor. The budget is
 /// generous so that no solve is cut by the clock.
