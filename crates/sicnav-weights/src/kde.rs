@@ -129,6 +129,35 @@ fn rows(v: &[f64], n: usize, dim: usize) -> impl Iterator<Item = &[f64]> {
     (0..n).map(move |i| &v[i * dim..(i + 1) * dim])
 }
 
+/// A point dimension: a compile-time constant for the common crowd sizes, so that the
+/// per-point loops of [`step_scores`] unroll, or a run-time value. The arithmetic (every
+/// operation and its order) is the same either way.
+trait Dim: Copy {
+    fn get(self) -> usize;
+}
+
+/// A dimension known at compile time.
+#[derive(Clone, Copy)]
+struct Fixed<const D: usize>;
+
+impl<const D: usize> Dim for Fixed<D> {
+    #[inline(always)]
+    fn get(self) -> usize {
+        D
+    }
+}
+
+/// A dimension known at run time.
+#[derive(Clone, Copy)]
+struct Runtime(usize);
+
+impl Dim for Runtime {
+    #[inline(always)]
+    fn get(self) -> usize {
+        self.0
+    }
+}
+
 /// Per-step normalised log-density q_t(i) of `n` points of dimension `dim`, row-major in
 /// `points` (`points[i·dim..(i + 1)·dim]` is point i).
 ///
@@ -148,6 +177,26 @@ fn step_scores(
     jitter: f64,
 ) -> Result<Vec<f64>, WeightsError> {
     debug_assert_eq!(points.len(), n * dim);
+    // Joint crowds of 1–5 humans and the individual form (2) get unrolled loops.
+    match dim {
+        2 => step_scores_in(points, n, Fixed::<2>, b, jitter),
+        4 => step_scores_in(points, n, Fixed::<4>, b, jitter),
+        6 => step_scores_in(points, n, Fixed::<6>, b, jitter),
+        8 => step_scores_in(points, n, Fixed::<8>, b, jitter),
+        10 => step_scores_in(points, n, Fixed::<10>, b, jitter),
+        _ => step_scores_in(points, n, Runtime(dim), b, jitter),
+    }
+}
+
+/// [`step_scores`] for the dimension `d`.
+fn step_scores_in<D: Dim>(
+    points: &[f64],
+    n: usize,
+    d: D,
+    b: f64,
+    jitter: f64,
+) -> Result<Vec<f64>, WeightsError> {
+    let dim = d.get();
     let mut mean = vec![0.0; dim];
     for x in rows(points, n, dim) {
         for (m, v) in mean.iter_mut().zip(x) {
@@ -185,21 +234,25 @@ fn step_scores(
     let a = spd_inverse(&m, "KDE C/b² + jitter·I")?;
     let l = cholesky(&a, "KDE A = (C/b² + jitter·I)⁻¹")?;
     let li = lower_inverse(&l);
-    // y_i = x_iᵀ L⁻¹ / b (row-major n × dim), so z_ij = y_i − y_j.
-    let li_cols: Vec<Vec<f64>> = (0..dim)
-        .map(|k| (0..dim).map(|r| li.get(r, k)).collect())
-        .collect();
-    let mut y = Vec::with_capacity(n * dim);
-    for x in rows(points, n, dim) {
-        for col in &li_cols {
+    // y_i = x_iᵀ L⁻¹ / b (row-major n × dim), so z_ij = y_i − y_j. `li_cols` holds the
+    // columns of L⁻¹, column k at `k·dim..(k + 1)·dim`.
+    let mut li_cols = vec![0.0; dim * dim];
+    for (k, col) in li_cols.chunks_exact_mut(dim.max(1)).enumerate() {
+        for (r, v) in col.iter_mut().enumerate() {
+            *v = li.get(r, k);
+        }
+    }
+    let mut y = vec![0.0; n * dim];
+    for (x, yi) in rows(points, n, dim).zip(y.chunks_exact_mut(dim.max(1))) {
+        for (yk, col) in yi.iter_mut().zip(li_cols.chunks_exact(dim.max(1))) {
             let dot: f64 = x.iter().zip(col).map(|(xr, lrk)| xr * lrk).sum();
-            y.push(dot / b);
+            *yk = dot / b;
         }
     }
     let log_det: f64 = 2.0 * (0..dim).map(|k| l.get(k, k).ln()).sum::<f64>();
     let z_const =
         0.5 * dim as f64 * (2.0 * std::f64::consts::PI).ln() + 0.5 * log_det + (n as f64).ln();
-    let sums = kernel_sums(&y, n, dim);
+    let sums = kernel_sums(&y, n, d);
     let mut q: Vec<f64> = sums.iter().map(|s| s.ln() - z_const).collect();
     normalise_log_weights(&mut q);
     Ok(q)
@@ -213,15 +266,17 @@ fn step_scores(
 /// The squared distance is summed coordinate by coordinate in order. Its partial sums never
 /// decrease (every term is ≥ 0 and rounding is monotone), so the rounded sum is at least the
 /// rounded square of any one term: `|Δy_0| ≥ √76` (a little more, for that rounding) already
-/// means the pair does not count. With the points sorted by `y_0`, each point needs only
-/// the others within that window; the kernels that count are then added in the plain loop's
-/// order (pairs by first, then second index), so every sum gets the same terms in the same
-/// order. When the windows hold more than a quarter of all pairs (wide kernels), every pair
-/// is visited instead, coordinate-major so that the distances from one point to all later
-/// ones are computed together.
-fn kernel_sums(y: &[f64], n: usize, dim: usize) -> Vec<f64> {
+/// means the pair does not count. With the points sorted by `y_0` (and copied in that order,
+/// so that each window is contiguous), each point needs only the others within that window;
+/// the kernels that count are then added in the plain loop's order (pairs by first, then
+/// second index), so every sum gets the same terms in the same order. When the windows hold
+/// more than a quarter of all pairs (wide kernels), every pair is visited instead,
+/// coordinate-major so that the distances from one point to all later ones are computed
+/// together.
+fn kernel_sums<D: Dim>(y: &[f64], n: usize, d: D) -> Vec<f64> {
     const NEGLIGIBLE: f64 = 38.0;
     const CUTOFF: f64 = 2.0 * NEGLIGIBLE;
+    let dim = d.get();
     if dim == 0 {
         // No coordinates (an empty crowd): every pair is at distance 0 and counts with 1, so
         // every sum is n (exact in floating point).
@@ -247,18 +302,24 @@ fn kernel_sums(y: &[f64], n: usize, dim: usize) -> Vec<f64> {
     keyed.sort_unstable();
     let order: Vec<usize> = keyed.into_iter().map(|(_, i)| i).collect();
     let m = order.len();
+    // The points in sorted order, contiguous, and their first coordinates.
+    let mut sorted = vec![0.0; m * dim];
+    let mut keys = vec![0.0; m];
+    for ((row, key), &i) in sorted.chunks_exact_mut(dim).zip(&mut keys).zip(&order) {
+        row.copy_from_slice(&y[i * dim..(i + 1) * dim]);
+        *key = row[0];
+    }
     // Sorted positions r + 1..hi[r] lie within `window` above position r.
     let mut hi = vec![0usize; m];
-    let mut b = 0usize;
-    for r in 0..m {
-        let v = first(order[r]);
-        b = b.max(r + 1);
-        while b < m && first(order[b]) - v < window {
-            b += 1;
+    let mut end = 0usize;
+    for (r, (h, &v)) in hi.iter_mut().zip(&keys).enumerate() {
+        end = end.max(r + 1);
+        while end < m && keys[end] - v < window {
+            end += 1;
         }
-        hi[r] = b;
+        *h = end;
     }
-    let candidates: usize = (0..m).map(|r| hi[r] - r - 1).sum();
+    let candidates: usize = hi.iter().enumerate().map(|(r, &h)| h - r - 1).sum();
     if 4 * candidates > n * (n - 1) / 2 {
         // Wide kernels: every pair, distances coordinate-major.
         let mut yt = vec![0.0; n * dim];
@@ -289,16 +350,15 @@ fn kernel_sums(y: &[f64], n: usize, dim: usize) -> Vec<f64> {
         return sums;
     }
     // Narrow kernels: the candidates of each window, then the counting kernels added in the
-    // plain loop's order (pairs by first, then second index).
+    // plain loop's order (pairs by first, then second index). `(a − b)²` and `(b − a)²` are
+    // the same number, so the sorted order of a pair does not change its distance.
     let mut counting: Vec<(usize, usize, f64)> = Vec::new();
-    for r in 0..m {
-        for &q in &order[r + 1..hi[r]] {
-            let p = order[r];
-            let (i, j) = (p.min(q), p.max(q));
-            let (yi, yj) = (&y[i * dim..(i + 1) * dim], &y[j * dim..(j + 1) * dim]);
-            let d2: f64 = yi.iter().zip(yj).map(|(a, b)| (a - b) * (a - b)).sum();
+    for (r, (yr, &h)) in sorted.chunks_exact(dim).zip(&hi).enumerate() {
+        for (q, yq) in sorted[(r + 1) * dim..h * dim].chunks_exact(dim).enumerate() {
+            let d2: f64 = yr.iter().zip(yq).map(|(a, b)| (a - b) * (a - b)).sum();
             if 0.5 * d2 < NEGLIGIBLE {
-                counting.push((i, j, d2));
+                let (p, s) = (order[r], order[r + 1 + q]);
+                counting.push((p.min(s), p.max(s), d2));
             }
         }
     }
