@@ -176,3 +176,35 @@ fn cached_line_jets_never_go_stale() {
         "the moved walls must change the derivatives"
     );
 }
+
+/// The acceptance test's two measures from one row evaluation are bitwise those of the
+/// separate functions, with and without the lower level, at random and warm-started points.
+#[test]
+fn violation_and_complementarity_are_the_separate_measures() {
+    let mut rng = Rng(13);
+    let mut both_positive = 0;
+    for config in [MpcConfig::sicnav_cvg(), MpcConfig::reference()] {
+        for _ in 0..6 {
+            let p = MpcProblem::new(&config, corridor_data(4, &mut rng));
+            let lower = p.layout().lower_level;
+            let mut z = if lower {
+                random_point(&p, &mut rng)
+            } else {
+                (0..p.layout().num_vars())
+                    .map(|_| rng.uniform(-0.6, 0.6))
+                    .collect()
+            };
+            for warm in [false, true] {
+                if warm && lower {
+                    standstill_warm_start(&p, &mut z);
+                }
+                let (v, c) = p.violation_and_complementarity(&z);
+                assert_eq!(v.to_bits(), p.max_violation(&z).to_bits());
+                assert_eq!(c.to_bits(), p.complementarity_products(&z).to_bits());
+                assert!(lower || c == 0.0);
+                both_positive += usize::from(v > 0.0 && c > 0.0);
+            }
+        }
+    }
+    assert!(both_positive > 0, "no point with both measures positive");
+}

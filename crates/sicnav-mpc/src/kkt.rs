@@ -443,8 +443,8 @@ impl KktGroup {
         at(ra, s.lambda(nl + 1), -1.0 / ACC_LAMBDA_PER_RELAX);
     }
 
-    /// Dense Hessian of `Σ_r mu[r]·row_r` (row-major `len × len`, full) into `scratch.hess`,
-    /// computing the line jets.
+    /// Dense Hessian of `Σ_r mu[r]·row_r` (row-major `len × len`, its lower triangle; the
+    /// entries above the diagonal are zero) into `scratch.hess`, computing the line jets.
     #[cfg(test)]
     pub(crate) fn hessian(&self, z: &[f64], p: &KktParams, mu: &[f64], scratch: &mut GroupScratch) {
         let mut jets = Vec::new();
@@ -452,8 +452,12 @@ impl KktGroup {
         self.hessian_with(z, p, mu, &jets, scratch);
     }
 
-    /// Dense Hessian of `Σ_r mu[r]·row_r` (row-major `len × len`, full) into `scratch.hess`,
-    /// with the line jets `jets` at `z` ([`KktGroup::line_jets`]).
+    /// Dense Hessian of `Σ_r mu[r]·row_r` (row-major `len × len`, its lower triangle `(i ≥
+    /// j)`, which is all that [`KktGroup::hessian_pattern`] names; the entries above the
+    /// diagonal are zero) into `scratch.hess`, with the line jets `jets` at `z`
+    /// ([`KktGroup::line_jets`]). Every term goes to `(max, min)` of its two indices in the
+    /// same order as it would to both halves of the full matrix, so the lower triangle has the
+    /// bits of the full one.
     pub(crate) fn hessian_with(
         &self,
         z: &[f64],
@@ -468,10 +472,7 @@ impl KktGroup {
         h.clear();
         h.resize(len * len, 0.0);
         let mut sym = |a: usize, b: usize, val: f64| {
-            h[a * len + b] += val;
-            if a != b {
-                h[b * len + a] += val;
-            }
+            h[a.max(b) * len + a.min(b)] += val;
         };
         let vel = [z[v], z[v + 1]];
         let (_, _, hvp) = pref_velocity_jet([z[PA], z[PA + 1]], self.goal(z), p.dt, p.v_max);

@@ -76,8 +76,9 @@ fn dot(a: &[f64; 4], b: &[f64; 4]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
 }
 
-/// Solves `M y = r` for a symmetric positive definite 4 × 4 `M` (Cholesky); `None` if `M`
-/// is not numerically positive definite.
+/// Solves `M y = r` for a symmetric positive definite 4 × 4 `M` (Cholesky) given by its lower
+/// triangle (the entries above the diagonal are not read); `None` if `M` is not numerically
+/// positive definite.
 fn cholesky_solve(m: &[[f64; 4]; 4], r: &[f64; 4]) -> Option<[f64; 4]> {
     let mut l = [[0.0; 4]; 4];
     for j in 0..4 {
@@ -130,7 +131,7 @@ fn max_step(v: &[f64], d: &[f64]) -> f64 {
 
 /// The reduced Newton system of one iteration.
 struct Newton<'a> {
-    /// `∇²f − Σλ_i∇²g_i + JᵀS⁻¹ΛJ`.
+    /// `∇²f − Σλ_i∇²g_i + JᵀS⁻¹ΛJ` (its lower triangle).
     mat: &'a [[f64; 4]; 4],
     /// Dual residual `∇f − Jᵀλ`.
     rd: &'a [f64; 4],
@@ -212,7 +213,8 @@ fn solve_dense(
         if rd_max <= TOL * scale && rp_max <= TOL && compl_max <= TOL_MU {
             return Some((x, lam));
         }
-        // Reduced matrix H + Jᵀ S⁻¹ Λ J, H = diag(p) + 2 Σ λ_i ρ_i diag(1, 1, 0, 0).
+        // Reduced matrix H + Jᵀ S⁻¹ Λ J, H = diag(p) + 2 Σ λ_i ρ_i diag(1, 1, 0, 0): its lower
+        // triangle, all that `cholesky_solve` reads.
         let mut mat = [[0.0; 4]; 4];
         for c in 0..4 {
             mat[c][c] = p[c];
@@ -223,7 +225,7 @@ fn solve_dense(
             mat[1][1] += curv;
             let w = lam[i] / s[i];
             for a in 0..4 {
-                for b in 0..4 {
+                for b in 0..=a {
                     mat[a][b] += w * jac[i][a] * jac[i][b];
                 }
             }
@@ -495,5 +497,32 @@ mod tests {
         ];
         let r = solve_dense([2.0, 2.0, 200.0, 100.0], [0.0; 4], &rows, [0.0; 4]);
         assert!(r.is_none());
+    }
+
+    /// The Cholesky solve reads the lower triangle only, which is all the iteration forms:
+    /// garbage above the diagonal changes no bit of the solution.
+    #[test]
+    fn cholesky_solve_reads_the_lower_triangle_only() {
+        let m = [
+            [4.0, 0.0, 0.0, 0.0],
+            [1.0, 3.0, 0.0, 0.0],
+            [0.5, 0.2, 2.0, 0.0],
+            [0.1, 0.3, 0.4, 5.0],
+        ];
+        let mut full = m;
+        for a in 0..4 {
+            for b in a + 1..4 {
+                full[a][b] = 1e6 * (a + 2 * b) as f64;
+            }
+        }
+        let r = [1.0, -2.0, 0.5, 3.0];
+        let y = cholesky_solve(&m, &r).expect("positive definite");
+        let z = cholesky_solve(&full, &r).expect("positive definite");
+        assert_eq!(y.map(f64::to_bits), z.map(f64::to_bits));
+        // And it solves the symmetric system of that triangle.
+        for a in 0..4 {
+            let row: f64 = (0..4).map(|b| m[a.max(b)][a.min(b)] * y[b]).sum();
+            assert!((row - r[a]).abs() < 1e-12, "{a}: {row}");
+        }
     }
 }

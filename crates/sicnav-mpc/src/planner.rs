@@ -623,11 +623,10 @@ impl MpcPlanner {
         self.report.line_search_time = tm.line_search.as_secs_f64();
         self.report.trial_points = sol.info.trial_points;
         let problem = solver.problem();
-        let violation = problem.max_violation(&sol.x);
+        let (violation, complementarity) = problem.violation_and_complementarity(&sol.x);
         self.report.violation = violation;
         let lower = problem.layout().lower_level;
         let m = &self.config.orca;
-        let complementarity = problem.complementarity_products(&sol.x);
         self.report.complementarity = complementarity;
         let cost = sicnav_ipm::NlpCallbacks::objective(problem, &sol.x);
         self.report.costs = [start_cost, cost];

@@ -866,6 +866,20 @@ impl MpcProblem {
     pub fn max_violation(&self, z: &[f64]) -> f64 {
         let mut c = vec![0.0; self.num_cons()];
         self.constraints(z, &mut c);
+        self.violation_at(z, &c)
+    }
+
+    /// [`MpcProblem::max_violation`] and [`MpcProblem::complementarity_products`] at `z`
+    /// from one evaluation of the rows (the acceptance test's two measures).
+    pub fn violation_and_complementarity(&self, z: &[f64]) -> (f64, f64) {
+        let mut c = vec![0.0; self.num_cons()];
+        self.constraints(z, &mut c);
+        let pairs = self.complementarity_pairs();
+        (self.violation_at(z, &c), products_at(z, &c, &pairs))
+    }
+
+    /// The largest violation at `z` whose row values are `c`.
+    fn violation_at(&self, z: &[f64], c: &[f64]) -> f64 {
         let (mut cl, mut cu) = (vec![0.0; c.len()], vec![0.0; c.len()]);
         self.constraint_bounds(&mut cl, &mut cu);
         let mut worst = 0.0f64;
@@ -906,14 +920,7 @@ impl MpcProblem {
         }
         let mut c = vec![0.0; self.num_cons()];
         self.constraints(z, &mut c);
-        let side = |s: ComplementaritySide| match s {
-            ComplementaritySide::Variable(j) => z[j],
-            ComplementaritySide::Constraint(i) => -c[i],
-        };
-        pairs
-            .iter()
-            .map(|p| (side(p.a) * side(p.b)).abs())
-            .fold(0.0, f64::max)
+        products_at(z, &c, &pairs)
     }
 
     /// Row values without slacks: `h_r(z)` (for the debug verification of solutions).
@@ -927,6 +934,19 @@ impl MpcProblem {
             })
             .collect()
     }
+}
+
+/// The largest `|a·b|` of the complementarity `pairs` at `z` whose row values are `c` (0
+/// without pairs).
+fn products_at(z: &[f64], c: &[f64], pairs: &[ComplementarityPair]) -> f64 {
+    let side = |s: ComplementaritySide| match s {
+        ComplementaritySide::Variable(j) => z[j],
+        ComplementaritySide::Constraint(i) => -c[i],
+    };
+    pairs
+        .iter()
+        .map(|p| (side(p.a) * side(p.b)).abs())
+        .fold(0.0, f64::max)
 }
 
 /// Hessian entries of one block before slot numbering: `(local i, local j, (row, col))`.
