@@ -510,9 +510,9 @@ mod tests {
             [0.1, 0.3, 0.4, 5.0],
         ];
         let mut full = m;
-        for a in 0..4 {
-            for b in a + 1..4 {
-                full[a][b] = 1e6 * (a + 2 * b) as f64;
+        for (a, row) in full.iter_mut().enumerate() {
+            for (b, v) in row.iter_mut().enumerate().skip(a + 1) {
+                *v = 1e6 * (a + 2 * b) as f64;
             }
         }
         let r = [1.0, -2.0, 0.5, 3.0];
