@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use super::filter::Filter;
 use super::iterate::{
-    barrier_gradient, barrier_value, fraction_to_boundary, push_inside, row_residual, theta,
+    barrier_gradient, barrier_value, fold4, fraction_to_boundary, push_inside, row_residual, theta,
     theta_inf, Direction, Iterate, PointEval,
 };
 use super::kkt::{KktBackend, KktValues};
@@ -573,19 +573,27 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
     /// Unscaled violation of the relaxed bounds the iteration works with (what the
     /// termination test measures, as IPOPT does).
     fn unscaled_violation(p: &ProblemData<'_>, x: &[f64], c_scaled: &[f64]) -> f64 {
-        let mut v = 0.0f64;
-        for i in 0..p.m {
-            if p.ckind[i] == Kind::Free {
-                continue;
-            }
-            let c = c_scaled[i] / p.con_scale[i];
-            let (l, u) = (p.cl_unscaled[i], p.cu_unscaled[i]);
-            v = v.max(l - c).max(c - u);
-        }
-        for j in 0..p.n {
-            v = v.max(p.xl[j] - x[j]).max(x[j] - p.xu[j]);
-        }
-        v
+        // Maxima in four chains ([`fold4`]).
+        let rows = fold4(
+            p.m,
+            0.0f64,
+            |v, i| {
+                if p.ckind[i] == Kind::Free {
+                    return v;
+                }
+                let c = c_scaled[i] / p.con_scale[i];
+                let (l, u) = (p.cl_unscaled[i], p.cu_unscaled[i]);
+                v.max(l - c).max(c - u)
+            },
+            f64::max,
+        );
+        let vars = fold4(
+            p.n,
+            0.0f64,
+            |v, j| v.max(p.xl[j] - x[j]).max(x[j] - p.xu[j]),
+            f64::max,
+        );
+        rows.max(vars)
     }
 
     /// The termination test with tolerances `tol` (scaled error), `viol`, `dual`, `compl`

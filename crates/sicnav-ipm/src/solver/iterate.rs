@@ -145,6 +145,35 @@ pub(crate) fn barrier_gradient(kind: Kind, v: f64, l: f64, u: f64, mu: f64) -> f
     g
 }
 
+/// `update` folded over `k = 0..n` in four interleaved accumulators started at `init`, then
+/// combined: `combine(combine(a₀, a₁), combine(a₂, a₃))`, accumulator `k mod 4` taking term
+/// `k` (the tail goes to a₀). For a reduction whose `update` is `combine(acc, term_k)` with an
+/// exact, associative and commutative `combine` (`max`, `min`, which also skip NaNs
+/// whatever the order), this is the value of the serial fold, but as four independent
+/// dependency chains instead of one.
+#[inline(always)]
+pub(crate) fn fold4<T: Copy>(
+    n: usize,
+    init: T,
+    update: impl Fn(T, usize) -> T,
+    combine: impl Fn(T, T) -> T,
+) -> T {
+    let (mut a0, mut a1, mut a2, mut a3) = (init, init, init, init);
+    let mut k = 0;
+    while k + 4 <= n {
+        a0 = update(a0, k);
+        a1 = update(a1, k + 1);
+        a2 = update(a2, k + 2);
+        a3 = update(a3, k + 3);
+        k += 4;
+    }
+    while k < n {
+        a0 = update(a0, k);
+        k += 1;
+    }
+    combine(combine(a0, a1), combine(a2, a3))
+}
+
 /// One term of the fraction-to-the-boundary rule (eq. 15): the largest `α' ≤ α` with
 /// `v + α' d ≥ (1 − τ) v` for a positive distance `v` to a bound and its change `d`.
 pub(crate) fn fraction_to_boundary(alpha: f64, v: f64, d: f64, tau: f64) -> f64 {
@@ -152,5 +181,49 @@ pub(crate) fn fraction_to_boundary(alpha: f64, v: f64, d: f64, tau: f64) -> f64 
         alpha.min(-tau * v / d)
     } else {
         alpha
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The four-chain maxima and minima have the values of the serial folds, for every
+    /// length (the tail included), with NaNs, infinities and signed zeros among the terms.
+    #[test]
+    fn four_chain_folds_are_the_serial_folds() {
+        let mut seed = 9u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for n in 0..40 {
+            let terms: Vec<f64> = (0..n)
+                .map(|_| match (next() * 10.0) as u32 {
+                    0 => f64::NAN,
+                    1 => -0.0,
+                    2 => 0.0,
+                    3 => f64::INFINITY,
+                    4 => f64::NEG_INFINITY,
+                    _ => (next() - 0.5) * 1e3,
+                })
+                .collect();
+            let serial_max = terms.iter().fold(0.0f64, |a, &t| a.max(t));
+            let lanes_max = fold4(n, 0.0f64, |a, k| a.max(terms[k]), f64::max);
+            assert!(
+                serial_max == lanes_max,
+                "max n {n}: {serial_max} {lanes_max}"
+            );
+            let serial_min = terms.iter().fold(1.0f64, |a, &t| a.min(t));
+            let lanes_min = fold4(n, 1.0f64, |a, k| a.min(terms[k]), f64::min);
+            assert!(
+                serial_min == lanes_min,
+                "min n {n}: {serial_min} {lanes_min}"
+            );
+            // Every term is visited once.
+            assert_eq!(fold4(n, 0usize, |a, _| a + 1, |a, b| a + b), n);
+        }
     }
 }
