@@ -71,9 +71,14 @@ pub(crate) fn theta(p: &ProblemData<'_>, c: &[f64], s: &[f64]) -> f64 {
     (0..p.m).map(|i| row_residual(p, c, s, i).abs()).sum()
 }
 
-/// `‖c̃‖∞`.
+/// `‖c̃‖∞` (the maximum in four chains, [`fold4`]).
 pub(crate) fn theta_inf(p: &ProblemData<'_>, c: &[f64], s: &[f64]) -> f64 {
-    (0..p.m).fold(0.0f64, |a, i| a.max(row_residual(p, c, s, i).abs()))
+    fold4(
+        p.m,
+        0.0f64,
+        |a, i| a.max(row_residual(p, c, s, i).abs()),
+        f64::max,
+    )
 }
 
 /// Damping factor of one-sided bounds (IPOPT's `kappa_d`).
