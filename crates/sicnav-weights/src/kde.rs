@@ -704,6 +704,11 @@ mod tests {
             (100, 6, 0.01),
             (100, 6, 0.1),
             (100, 2, 0.05),
+            // The other compile-time dimensions and run-time ones.
+            (60, 8, 0.05),
+            (50, 10, 0.3),
+            (50, 3, 0.05),
+            (40, 12, 0.5),
             (60, 4, 0.5),
             (40, 6, 3.0),
             (30, 2, 10.0),
@@ -742,6 +747,6 @@ mod tests {
             }
         }
         // The cases must include some whose kernels change the scores.
-        assert!(checked_counting >= 4, "{checked_counting}");
+        assert!(checked_counting >= 6, "{checked_counting}");
     }
 }
