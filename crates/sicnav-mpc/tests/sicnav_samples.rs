@@ -151,12 +151,18 @@ fn sample_planners_reach_the_goal_in_the_corridor() {
 /// code's cost SICNav reaches it, without touching anyone.
 #[test]
 fn sicnav_tro_reaches_the_goal_of_episode_32() {
+    assert_tro_succeeds_without_contact(32);
+}
+
+/// SICNav-T-RO's episode `seed` of the reference corridor reaches the goal and touches no
+/// one.
+fn assert_tro_succeeds_without_contact(seed: u64) {
     let scenario = ScenarioConfig::reference();
     let mut p = MpcPlanner::new("sicnav-tro", slow(MpcConfig::sicnav_tro())).expect("config");
-    let e = run_episode(&scenario, 32, &mut p as &mut dyn Planner).expect("run");
+    let e = run_episode(&scenario, seed, &mut p as &mut dyn Planner).expect("run");
     assert!(
         e.metrics.success && e.metrics.collision_steps == 0,
-        "{:?}",
+        "episode {seed}: {:?}",
         e.metrics
     );
 }
@@ -167,14 +173,7 @@ fn sicnav_tro_reaches_the_goal_of_episode_32() {
 /// the T-RO code's 1e-3 (§1.12) falls back to the warm start there instead.
 #[test]
 fn sicnav_tro_passes_episode_2_without_contact() {
-    let scenario = ScenarioConfig::reference();
-    let mut p = MpcPlanner::new("sicnav-tro", slow(MpcConfig::sicnav_tro())).expect("config");
-    let e = run_episode(&scenario, 2, &mut p as &mut dyn Planner).expect("run");
-    assert!(
-        e.metrics.success && e.metrics.collision_steps == 0,
-        "{:?}",
-        e.metrics
-    );
+    assert_tro_succeeds_without_contact(2);
 }
 
 /// Episodes with one planner give the actions of new planners: `reset` forgets the
