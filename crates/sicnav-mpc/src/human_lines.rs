@@ -530,21 +530,16 @@ pub(crate) fn pref_velocity_jet(p: [f64; 2], goal: [f64; 2], dt: f64, v_max: f64
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_support::Rng;
 
     fn params() -> LineParams {
         LineParams::new(&OrcaModel::default(), 0.25)
     }
 
-    /// Uniform draws in [−0.5, 0.5) from a 64-bit linear congruential generator (Knuth's MMIX
-    /// constants) seeded with `seed`: reproducible without a dependency.
+    /// Uniform draws in [−0.5, 0.5) from the crate's seeded test generator.
     fn uniform(seed: u64) -> impl FnMut() -> f64 {
-        let mut state = seed;
-        move || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        }
+        let mut rng = Rng(seed);
+        move || rng.uniform(-0.5, 0.5)
     }
 
     /// The two-variable jets of every agent-line branch against the four-variable ones (the
