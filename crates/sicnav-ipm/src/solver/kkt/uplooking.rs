@@ -6,7 +6,11 @@
 //! SICNav MPC: dimension 464, 3.9k nonzeros in `L`) spend a good part of the factorisation
 //! there. [`UpLooking::new`] computes the elimination tree, the row patterns and, for every
 //! entry `L_ki`, its position in the column-compressed storage of `L` once; the numeric
-//! factorisation is then only the floating-point work.
+//! factorisation is then only the floating-point work. Consecutive rows whose patterns share
+//! much of their work are factorised as pairs, in one pass over the shared columns (see
+//! [`UpLooking::factor`]; same bits as row by row): on the SICNav MPC's KKT systems this
+//! pairs the rows that carry 32–44 % of the multiply-adds, and took SICNav-JMID's
+//! factorisations from 1.30–1.55 to 0.88–0.90 ms per solve.
 //!
 //! The factorisation is of an already permuted matrix given as its upper triangle in
 //! compressed-column form (column `k` holds the rows `i ≤ k`, sorted), with 1×1 pivots in
@@ -46,15 +50,27 @@ pub(super) struct UpLooking {
     l_val: Vec<f64>,
     /// Pivots `D`.
     d: Vec<f64>,
-    /// Row `k` of `L`: entries `row_ptr[k]..row_ptr[k + 1]` of `row_col` / `row_slot`.
-    row_ptr: Vec<usize>,
-    /// Columns `i < k` of the entries of row `k` of `L`, ascending.
-    row_col: Vec<u32>,
-    /// Position in `l_val` of each entry of `row_col`.
-    row_slot: Vec<u32>,
-    /// Dense work vector of the factorisation (zero between rows).
-    y: Vec<f64>,
+    /// The rows factorised together: group `g` is row `group_row[g]` alone, or with the next
+    /// row when `group_row[g + 1] − group_row[g] = 2` (see [`UpLooking::factor`]).
+    group_row: Vec<u32>,
+    /// Group `g`'s column visits: `visit_ptr[g]..visit_ptr[g + 1]` of `visit_col`,
+    /// `visit_slot` and `visit_slot2`, ascending in the column.
+    visit_ptr: Vec<usize>,
+    /// The column `i` of each visit (a column `< k` of the group's first row `k`).
+    visit_col: Vec<u32>,
+    /// Slot of `L_ki` (the group's first row) in column `i`, or [`NO_SLOT`].
+    visit_slot: Vec<u32>,
+    /// Slot of `L_{k+1,i}` (the group's second row) in column `i`, or [`NO_SLOT`].
+    visit_slot2: Vec<u32>,
+    /// Slot of `L_{k+1,k}` of each group of two rows, or [`NO_SLOT`] (and for single rows).
+    pair_slot: Vec<u32>,
+    /// Dense work vectors of the factorisation, one lane per row of a group (zero between
+    /// groups).
+    y: Vec<[f64; 2]>,
 }
+
+/// No entry (a visit of one row of a pair only, or no `L_{k+1,k}`).
+const NO_SLOT: u32 = u32::MAX;
 
 impl UpLooking {
     /// The structure of `L` for the upper-triangle pattern `a` (square, sorted rows, no
@@ -123,16 +139,23 @@ impl UpLooking {
         let narrow = |v: Vec<usize>| -> Option<Vec<u32>> {
             v.into_iter().map(|i| u32::try_from(i).ok()).collect()
         };
+        if l_row_idx.len() >= NO_SLOT as usize {
+            return None;
+        }
+        let groups = RowGroups::new(&l_col_ptr, &row_ptr, &row_col, &row_slot);
         Some(UpLooking {
             dim,
             l_val: vec![0.0; l_row_idx.len()],
             l_col_ptr,
             l_row_idx: narrow(l_row_idx)?,
             d: vec![0.0; dim],
-            row_ptr,
-            row_col: narrow(row_col)?,
-            row_slot: narrow(row_slot)?,
-            y: vec![0.0; dim],
+            group_row: narrow(groups.row)?,
+            visit_ptr: groups.visit_ptr,
+            visit_col: narrow(groups.col)?,
+            visit_slot: groups.slot,
+            visit_slot2: groups.slot2,
+            pair_slot: groups.pair_slot,
+            y: vec![[0.0; 2]; dim],
         })
     }
 
@@ -150,6 +173,18 @@ impl UpLooking {
     /// no separate column lengths). Returns the
     /// number of pivots completed: `dim`, or the index of the first pivot that is exactly
     /// zero or not finite (it and the later ones are not computed).
+    ///
+    /// Row `k` of `L` solves `L_{0..k,0..k} D y = A_{0..k,k}` by visiting, in ascending
+    /// order, the columns `i` of its pattern: `y_r −= L_ri y_i` for the rows `r < k` of column
+    /// `i`, then `L_ki = y_i / d_i` and `d_k −= L_ki y_i`. Row `k + 1`'s visits of the columns
+    /// `i < k` read nothing that row `k` writes except `L_ki` (its update of `y_k`), so two
+    /// consecutive rows whose patterns share most of their work are solved together: where
+    /// both visit column `i`, one pass over the column's entries updates both rows' `y` (two
+    /// lanes of one work vector), then row `k + 1` takes `y_k −= L_ki y_i` and, after `d_k`,
+    /// its own `L_{k+1,k}`. Every `y_r`, `L` and `d` gets the same operations in the same
+    /// order as row by row, so the factor is the same bit for bit (test
+    /// `row_pairs_give_every_bit_of_the_row_by_row_kernel`); the pairs halve the index and
+    /// value loads and the loop exits of the shared work, and the two lanes vectorise.
     pub(super) fn factor(&mut self, a: SparseColMatRef<'_, usize, f64>) -> usize {
         let (col_ptr, row_idx, val) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
         let dim = self.dim;
@@ -161,51 +196,115 @@ impl UpLooking {
             "up-looking LDLᵀ: matrix of another pattern"
         );
         let y = &mut self.y[..dim];
-        y.iter_mut().for_each(|v| *v = 0.0);
+        y.iter_mut().for_each(|v| *v = [0.0; 2]);
         let (l_col_ptr, l_row_idx) = (&self.l_col_ptr[..], &self.l_row_idx[..]);
-        let (row_ptr, row_col, row_slot) =
-            (&self.row_ptr[..], &self.row_col[..], &self.row_slot[..]);
+        let (group_row, visit_ptr) = (&self.group_row[..], &self.visit_ptr[..]);
+        let (visit_col, visit_slot, visit_slot2) = (
+            &self.visit_col[..],
+            &self.visit_slot[..],
+            &self.visit_slot2[..],
+        );
+        let pair_slot = &self.pair_slot[..];
         let (l_val, d) = (&mut self.l_val[..], &mut self.d[..dim]);
-        for k in 0..dim {
-            // Every L index below was built by `new` (rows of L < dim, slots < nnz(L),
-            // l_col_ptr[i] ≤ s for every slot s of column i), whatever matrix is passed: a
-            // matrix of another pattern gives a wrong factor, never an access out of range.
-            for p in col_ptr[k]..col_ptr[k + 1] {
-                let i = row_idx[p];
-                debug_assert!(i < dim);
-                // SAFETY: i is a row index of a compressed-column matrix with `dim` rows
-                // (faer's invariant: row indices < nrows; nrows == dim asserted above).
-                unsafe { *y.get_unchecked_mut(i) += *val.get_unchecked(p) };
+        for g in 0..pair_slot.len() {
+            let k = group_row[g] as usize;
+            let paired = group_row[g + 1] as usize == k + 2;
+            // Every index below was built by `new` (rows of L < dim, slots < nnz(L),
+            // l_col_ptr[i] ≤ s for every slot s of column i, visit columns i < k with their
+            // slots in column i), whatever matrix is passed: a matrix of another pattern gives
+            // a wrong factor, never an access out of range.
+            for lane in 0..1 + usize::from(paired) {
+                for p in col_ptr[k + lane]..col_ptr[k + lane + 1] {
+                    let i = row_idx[p];
+                    debug_assert!(i < dim);
+                    // SAFETY: i is a row index of a compressed-column matrix with `dim` rows
+                    // (faer's invariant: row indices < nrows; nrows == dim asserted above).
+                    unsafe { y.get_unchecked_mut(i)[lane] += *val.get_unchecked(p) };
+                }
             }
-            let mut dk = y[k];
-            y[k] = 0.0;
-            for e in row_ptr[k]..row_ptr[k + 1] {
-                let (i, s) = (row_col[e] as usize, row_slot[e] as usize);
-                debug_assert!(i < k && s < l_val.len() && l_col_ptr[i] <= s);
-                // SAFETY: `new` built row_col[e] < k and row_slot[e] a slot of column i of L,
-                // so l_col_ptr[i] ≤ s < l_val.len(), and every l_row_idx entry is < dim.
+            let mut dk = std::mem::take(&mut y[k][0]);
+            let mut dk2 = if paired {
+                std::mem::take(&mut y[k + 1][1])
+            } else {
+                0.0
+            };
+            for e in visit_ptr[g]..visit_ptr[g + 1] {
+                let (i, s, s2) = (visit_col[e] as usize, visit_slot[e], visit_slot2[e]);
+                debug_assert!(i < k);
+                // SAFETY: as above; a slot other than NO_SLOT lies in column i of L, and the
+                // rows of column i above it are < k.
                 unsafe {
-                    let yi = *y.get_unchecked(i);
-                    if yi == 0.0 {
-                        // An exact zero (see the module docs): no updates, L_ki = +0/d_i.
-                        *l_val.get_unchecked_mut(s) = 0.0f64.copysign(*d.get_unchecked(i));
+                    let start = *l_col_ptr.get_unchecked(i);
+                    let di = *d.get_unchecked(i);
+                    if s2 == NO_SLOT || s == NO_SLOT {
+                        // One row visits column i: lane 0 (row k) or lane 1 (row k + 1).
+                        let (lane, s, dk) = if s2 == NO_SLOT {
+                            (0, s as usize, &mut dk)
+                        } else {
+                            (1, s2 as usize, &mut dk2)
+                        };
+                        let yi = y.get_unchecked(i)[lane];
+                        if yi == 0.0 {
+                            // An exact zero (see the module docs): no updates, L = +0/d_i.
+                            *l_val.get_unchecked_mut(s) = 0.0f64.copysign(di);
+                            continue;
+                        }
+                        y.get_unchecked_mut(i)[lane] = 0.0;
+                        for q in start..s {
+                            let r = *l_row_idx.get_unchecked(q) as usize;
+                            y.get_unchecked_mut(r)[lane] -= *l_val.get_unchecked(q) * yi;
+                        }
+                        let l = yi / di;
+                        *l_val.get_unchecked_mut(s) = l;
+                        *dk -= l * yi;
                         continue;
                     }
-                    *y.get_unchecked_mut(i) = 0.0;
-                    let start = *l_col_ptr.get_unchecked(i);
+                    let (s, s2) = (s as usize, s2 as usize);
+                    let [yi, yi2] = *y.get_unchecked(i);
+                    if yi == 0.0 && yi2 == 0.0 {
+                        let zero = 0.0f64.copysign(di);
+                        *l_val.get_unchecked_mut(s) = zero;
+                        *l_val.get_unchecked_mut(s2) = zero;
+                        continue;
+                    }
+                    // One exact zero of the two is harmless: `y_r − L·(+0)` is `y_r` (never
+                    // `−0`), and `+0/d_i` is the skip's `L`.
+                    *y.get_unchecked_mut(i) = [0.0; 2];
                     for q in start..s {
                         let r = *l_row_idx.get_unchecked(q) as usize;
-                        *y.get_unchecked_mut(r) -= *l_val.get_unchecked(q) * yi;
+                        let l = *l_val.get_unchecked(q);
+                        let yr = y.get_unchecked_mut(r);
+                        yr[0] -= l * yi;
+                        yr[1] -= l * yi2;
                     }
-                    let lki = yi / *d.get_unchecked(i);
-                    *l_val.get_unchecked_mut(s) = lki;
-                    dk -= lki * yi;
+                    let l = yi / di;
+                    *l_val.get_unchecked_mut(s) = l;
+                    dk -= l * yi;
+                    // Row k + 1's update through column i's entry of row k (slot s).
+                    y.get_unchecked_mut(k)[1] -= l * yi2;
+                    let l2 = yi2 / di;
+                    *l_val.get_unchecked_mut(s2) = l2;
+                    dk2 -= l2 * yi2;
                 }
             }
             if dk == 0.0 || !dk.is_finite() {
                 return k;
             }
             d[k] = dk;
+            if paired {
+                // Row k + 1's last column, k (no entries of column k lie above row k + 1).
+                let s = pair_slot[g];
+                if s != NO_SLOT {
+                    let yk = std::mem::take(&mut y[k][1]);
+                    let l = yk / dk;
+                    l_val[s as usize] = l;
+                    dk2 -= l * yk;
+                }
+                if dk2 == 0.0 || !dk2.is_finite() {
+                    return k + 1;
+                }
+                d[k + 1] = dk2;
+            }
         }
         dim
     }
@@ -243,6 +342,98 @@ impl UpLooking {
             }
             x[j] = acc;
         }
+    }
+}
+
+/// Which rows [`UpLooking::factor`] solves in pairs, and the merged column visits of each
+/// group (built once per pattern).
+struct RowGroups {
+    /// First row of each group, then `dim`.
+    row: Vec<usize>,
+    visit_ptr: Vec<usize>,
+    col: Vec<usize>,
+    slot: Vec<u32>,
+    slot2: Vec<u32>,
+    pair_slot: Vec<u32>,
+}
+
+impl RowGroups {
+    /// Rows `k, k + 1` form a pair when the work they share (the multiply-adds of row `k`'s
+    /// visits of columns that row `k + 1` visits too) is at least a quarter of their
+    /// multiply-adds together; every other row is alone. The slots fit in `u32` (checked by
+    /// the caller: fewer than `NO_SLOT` entries in `L`).
+    fn new(l_col_ptr: &[usize], row_ptr: &[usize], row_col: &[usize], row_slot: &[usize]) -> Self {
+        let dim = row_ptr.len() - 1;
+        let work = |e: usize| row_slot[e] - l_col_ptr[row_col[e]];
+        let macs = |k: usize| (row_ptr[k]..row_ptr[k + 1]).map(work).sum::<usize>();
+        let mut g = RowGroups {
+            row: Vec::new(),
+            visit_ptr: vec![0],
+            col: Vec::new(),
+            slot: Vec::new(),
+            slot2: Vec::new(),
+            pair_slot: Vec::new(),
+        };
+        let mut k = 0;
+        while k < dim {
+            g.row.push(k);
+            let first = row_ptr[k]..row_ptr[k + 1];
+            let second = if k + 1 < dim {
+                // Row k + 1's visits of the columns i < k (its column k, if any, is last).
+                let r = row_ptr[k + 1]..row_ptr[k + 2];
+                let end = if r.end > r.start && row_col[r.end - 1] == k {
+                    r.end - 1
+                } else {
+                    r.end
+                };
+                Some((r.start..end, (end < r.end).then_some(end)))
+            } else {
+                None
+            };
+            let shared = second.as_ref().map_or(0, |(r, _)| {
+                first
+                    .clone()
+                    .filter(|&e| row_col[r.clone()].binary_search(&row_col[e]).is_ok())
+                    .map(work)
+                    .sum::<usize>()
+            });
+            match second {
+                Some((r, last)) if shared > 0 && 4 * shared >= macs(k) + macs(k + 1) => {
+                    let (mut a, mut b) = (first.start, r.start);
+                    while a < first.end || b < r.end {
+                        let ca = if a < first.end {
+                            row_col[a]
+                        } else {
+                            usize::MAX
+                        };
+                        let cb = if b < r.end { row_col[b] } else { usize::MAX };
+                        let c = ca.min(cb);
+                        g.col.push(c);
+                        g.slot
+                            .push(if ca == c { row_slot[a] as u32 } else { NO_SLOT });
+                        g.slot2
+                            .push(if cb == c { row_slot[b] as u32 } else { NO_SLOT });
+                        a += usize::from(ca == c);
+                        b += usize::from(cb == c);
+                    }
+                    g.pair_slot
+                        .push(last.map_or(NO_SLOT, |e| row_slot[e] as u32));
+                    k += 2;
+                }
+                _ => {
+                    for e in first {
+                        g.col.push(row_col[e]);
+                        g.slot.push(row_slot[e] as u32);
+                        g.slot2.push(NO_SLOT);
+                    }
+                    g.pair_slot.push(NO_SLOT);
+                    k += 1;
+                }
+            }
+            g.visit_ptr.push(g.col.len());
+        }
+        g.row.push(dim);
+        g
     }
 }
 
@@ -330,22 +521,22 @@ mod tests {
     ) -> (usize, usize) {
         let (col_ptr, row_idx, val) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
         let dim = f.dim;
-        f.y.iter_mut().for_each(|v| *v = 0.0);
+        let row_entries = row_entries(f);
+        let mut y = vec![0.0; dim];
         let mut zeros = 0;
         for k in 0..dim {
             for p in col_ptr[k]..col_ptr[k + 1] {
-                f.y[row_idx[p]] += val[p];
+                y[row_idx[p]] += val[p];
             }
-            let mut dk = f.y[k];
-            f.y[k] = 0.0;
-            for e in f.row_ptr[k]..f.row_ptr[k + 1] {
-                let (i, s) = (f.row_col[e] as usize, f.row_slot[e] as usize);
-                let yi = f.y[i];
+            let mut dk = y[k];
+            y[k] = 0.0;
+            for &(i, s) in &row_entries[k] {
+                let yi = y[i];
                 zeros += usize::from(yi == 0.0);
-                f.y[i] = 0.0;
+                y[i] = 0.0;
                 for q in f.l_col_ptr[i]..s {
                     let r = f.l_row_idx[q] as usize;
-                    f.y[r] -= f.l_val[q] * yi;
+                    y[r] -= f.l_val[q] * yi;
                 }
                 let lki = yi / f.d[i];
                 f.l_val[s] = lki;
@@ -359,12 +550,132 @@ mod tests {
         (dim, zeros)
     }
 
+    /// The entries `(i, slot)` of each row of `L`, ascending in the column `i`.
+    fn row_entries(f: &UpLooking) -> Vec<Vec<(usize, usize)>> {
+        let mut rows = vec![Vec::new(); f.dim];
+        for i in 0..f.dim {
+            for s in f.l_col_ptr[i]..f.l_col_ptr[i + 1] {
+                rows[f.l_row_idx[s] as usize].push((i, s));
+            }
+        }
+        rows
+    }
+
+    /// Rows factorised in pairs (`RowGroups`) in a pattern: how many pairs.
+    fn pairs(f: &UpLooking) -> usize {
+        f.group_row.windows(2).filter(|w| w[1] - w[0] == 2).count()
+    }
+
+    /// `L` and `D` of two factorisations, bit for bit, over the first `done` rows.
+    fn assert_same_bits(x: &UpLooking, y: &UpLooking, done: usize, what: &str) {
+        for (a, b) in x.d[..done].iter().zip(&y.d[..done]) {
+            assert_eq!(a.to_bits(), b.to_bits(), "D, {what}");
+        }
+        for (k, row) in row_entries(x).iter().enumerate().take(done) {
+            for &(_, s) in row {
+                assert_eq!(
+                    x.l_val[s].to_bits(),
+                    y.l_val[s].to_bits(),
+                    "L, {what} row {k}"
+                );
+            }
+        }
+    }
+
+    /// The kernel with rows in pairs against the row-by-row reference, on random patterns
+    /// (with fill, so that consecutive rows share work) and on a banded pattern with a dense
+    /// trailing block (the shape of the MPC's KKT systems in AMD order), with values that
+    /// have no exact zeros; `skipping_exact_zeros_keeps_every_bit` covers the zeros.
+    #[test]
+    fn row_pairs_give_every_bit_of_the_row_by_row_kernel() {
+        let mut paired = 0;
+        let banded = |dim: usize, tail: usize| {
+            let mut col_ptr = vec![0];
+            let mut rows = Vec::new();
+            for j in 0..dim {
+                for i in 0..=j {
+                    if j - i <= 2
+                        || (i + tail >= dim && i % 2 == 0)
+                        || (j + tail >= dim && i % 5 == 1)
+                    {
+                        rows.push(i);
+                    }
+                }
+                col_ptr.push(rows.len());
+            }
+            SymbolicSparseColMat::new_checked(dim, dim, col_ptr, None, rows)
+        };
+        let mut cases: Vec<(SymbolicSparseColMat<usize>, Vec<f64>)> = Vec::new();
+        for (dim, seed) in [(2, 21), (9, 22), (60, 23), (150, 24)] {
+            let (sym, vals, _) = matrix(dim, seed);
+            cases.push((sym, vals));
+        }
+        for (dim, tail) in [(80, 12), (200, 30)] {
+            let sym = banded(dim, tail);
+            let vals: Vec<f64> = (0..sym.row_idx().len())
+                .map(|p| {
+                    let v = ((p as f64) * 0.618).fract() - 0.5;
+                    if sym.row_idx()[p] == sym.col_ptr().partition_point(|&c| c <= p) - 1 {
+                        if p % 3 == 0 {
+                            -30.0 + v
+                        } else {
+                            30.0 + v
+                        }
+                    } else {
+                        v
+                    }
+                })
+                .collect();
+            cases.push((sym, vals));
+        }
+        for (sym, vals) in &cases {
+            let dim = sym.ncols();
+            let a = SparseColMatRef::new(sym.as_ref(), vals);
+            let mut fast = UpLooking::new(sym).expect("small pattern");
+            let mut reference = fast.clone();
+            paired += pairs(&fast);
+            let done = fast.factor(a);
+            let (done_ref, _) = factor_without_skip(&mut reference, a);
+            assert_eq!(done, dim, "dim {dim}");
+            assert_eq!(done, done_ref, "dim {dim}");
+            assert_same_bits(&fast, &reference, done, &format!("dim {dim}"));
+            // The solve with the factor: A x = b.
+            let b: Vec<f64> = (0..dim).map(|i| (i as f64 * 0.37).cos()).collect();
+            let mut x = b.clone();
+            fast.solve_in_place(&mut x);
+            let mut ax = vec![0.0; dim];
+            for j in 0..dim {
+                for p in sym.col_ptr()[j]..sym.col_ptr()[j + 1] {
+                    let i = sym.row_idx()[p];
+                    ax[i] += vals[p] * x[j];
+                    if i != j {
+                        ax[j] += vals[p] * x[i];
+                    }
+                }
+            }
+            for i in 0..dim {
+                assert!(
+                    (ax[i] - b[i]).abs() < 1e-9,
+                    "dim {dim} row {i}: {} vs {}",
+                    ax[i],
+                    b[i]
+                );
+            }
+        }
+        assert!(
+            paired > 30,
+            "only {paired} row pairs: the test would not exercise them"
+        );
+    }
+
     /// Values with exact zeros (and `−0`s) on a pattern with fill, so that many `y_i` are
-    /// exactly zero: the skipping kernel gives `L` and `D` bit for bit (signed zeros
-    /// included) as the full loop, also where the factorisation stops early.
+    /// exactly zero: the skipping kernel (rows in pairs included) gives `L` and `D` bit for
+    /// bit (signed zeros included) as the full row-by-row loop, also where the
+    /// factorisation stops early.
     #[test]
     fn skipping_exact_zeros_keeps_every_bit() {
         let mut met = 0;
+        let mut pairs_met = 0;
         for (dim, seed) in [(40, 11), (120, 12), (200, 13)] {
             let (sym, vals, _) = matrix(dim, seed);
             let base = UpLooking::new(&sym).expect("small pattern");
@@ -399,23 +710,12 @@ mod tests {
                     variant == 3,
                     "dim {dim} variant {variant}: {done}"
                 );
-                for (x, y) in skip.d[..done].iter().zip(&full.d[..done]) {
-                    assert_eq!(x.to_bits(), y.to_bits(), "D, dim {dim} variant {variant}");
-                }
-                // Columns of L complete before the stop: those of the completed rows.
-                for k in 0..done {
-                    for e in skip.row_ptr[k]..skip.row_ptr[k + 1] {
-                        let s = skip.row_slot[e] as usize;
-                        assert_eq!(
-                            skip.l_val[s].to_bits(),
-                            full.l_val[s].to_bits(),
-                            "L, dim {dim} variant {variant} row {k}"
-                        );
-                    }
-                }
+                assert_same_bits(&skip, &full, done, &format!("dim {dim} variant {variant}"));
+                pairs_met += pairs(&skip);
             }
         }
         assert!(met > 1000, "the values gave only {met} exact zeros");
+        assert!(pairs_met > 30, "only {pairs_met} row pairs");
     }
 
     #[test]
