@@ -230,7 +230,9 @@ impl UpLooking {
             };
             for e in visit_ptr[g]..visit_ptr[g + 1] {
                 let (i, s, s2) = (visit_col[e] as usize, visit_slot[e], visit_slot2[e]);
-                debug_assert!(i < k);
+                debug_assert!(i < k && (s != NO_SLOT || s2 != NO_SLOT));
+                debug_assert!([s, s2].iter().all(|&t| t == NO_SLOT
+                    || (l_col_ptr[i] <= t as usize && (t as usize) < l_col_ptr[i + 1])));
                 // SAFETY: as above; a slot other than NO_SLOT lies in column i of L, and the
                 // rows of column i above it are < k.
                 unsafe {
@@ -716,6 +718,31 @@ mod tests {
         }
         assert!(met > 1000, "the values gave only {met} exact zeros");
         assert!(pairs_met > 30, "only {pairs_met} row pairs");
+    }
+
+    /// A NaN on the diagonal of each row in turn of a pattern with many pairs: the paired
+    /// kernel stops at that row (the first or the second of a pair), as row by row, with the
+    /// same bits before it, and the next factorisation is unaffected.
+    #[test]
+    fn pairs_stop_at_the_row_by_row_kernel_s_failed_pivot() {
+        let (sym, vals, _) = matrix(60, 31);
+        let base = UpLooking::new(&sym).expect("small pattern");
+        assert!(pairs(&base) > 5);
+        let mut clean = base.clone();
+        assert_eq!(clean.factor(SparseColMatRef::new(sym.as_ref(), &vals)), 60);
+        for r in 0..60 {
+            let mut v = vals.clone();
+            // The diagonal is the last entry of each column.
+            v[sym.col_ptr()[r + 1] - 1] = f64::NAN;
+            let a = SparseColMatRef::new(sym.as_ref(), &v);
+            let (mut fast, mut reference) = (base.clone(), base.clone());
+            let done = fast.factor(a);
+            assert_eq!(done, r);
+            assert_eq!(factor_without_skip(&mut reference, a).0, r);
+            assert_same_bits(&fast, &reference, done, &format!("NaN at {r}"));
+            assert_eq!(fast.factor(SparseColMatRef::new(sym.as_ref(), &vals)), 60);
+            assert_same_bits(&fast, &clean, 60, &format!("after the NaN at {r}"));
+        }
     }
 
     #[test]
