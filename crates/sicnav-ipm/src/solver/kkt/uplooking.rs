@@ -8,9 +8,9 @@
 //! entry `L_ki`, its position in the column-compressed storage of `L` once; the numeric
 //! factorisation is then only the floating-point work. Consecutive rows whose patterns share
 //! much of their work are factorised as pairs, in one pass over the shared columns (see
-//! [`UpLooking::factor`]; same bits as row by row): on the SICNav MPC's KKT systems this
-//! pairs the rows that carry 32–44 % of the multiply-adds, and took SICNav-JMID's
-//! factorisations from 1.30–1.55 to 0.88–0.90 ms per solve.
+//! [`UpLooking::factor`]; same bits as row by row): on the SICNav MPC's KKT systems the
+//! second rows of the pairs take 32–44 % of the multiply-adds in their partners' passes, and
+//! SICNav-JMID's factorisations went from 1.30–1.55 to 0.88–0.90 ms per solve.
 //!
 //! The factorisation is of an already permuted matrix given as its upper triangle in
 //! compressed-column form (column `k` holds the rows `i ≤ k`, sorted), with 1×1 pivots in
