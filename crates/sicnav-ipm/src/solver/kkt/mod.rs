@@ -21,6 +21,8 @@ mod uplooking;
 
 pub use dense::DenseLdl;
 pub use sparse::{KktOrdering, SparseLdl};
+#[doc(hidden)]
+pub use uplooking::UpLookingKernel;
 
 /// The fixed sparsity pattern of a KKT system. Indices are 0-based; duplicates are summed;
 /// Hessian entries with `row < col` are read as their mirror image.

@@ -347,6 +347,30 @@ impl UpLooking {
     }
 }
 
+/// The up-looking kernel on its own, for the kernel benchmark (`benches/uplooking.rs`); not
+/// part of the supported API (the solver reaches it through [`super::SparseLdl`]).
+#[doc(hidden)]
+#[derive(Debug, Clone)]
+pub struct UpLookingKernel(UpLooking);
+
+impl UpLookingKernel {
+    /// The structure of `L` for the upper-triangle pattern `a` ([`UpLooking::new`]).
+    pub fn new(a: &SymbolicSparseColMat<usize>) -> Option<Self> {
+        UpLooking::new(a).map(UpLookingKernel)
+    }
+
+    /// Numeric factorisation of `a` (that pattern): the number of pivots completed
+    /// ([`UpLooking::factor`]).
+    pub fn factor(&mut self, a: SparseColMatRef<'_, usize, f64>) -> usize {
+        self.0.factor(a)
+    }
+
+    /// The pivots `D` of the last factorisation.
+    pub fn pivots(&self) -> &[f64] {
+        self.0.pivots()
+    }
+}
+
 /// Which rows [`UpLooking::factor`] solves in pairs, and the merged column visits of each
 /// group (built once per pattern).
 struct RowGroups {
