@@ -10,7 +10,10 @@
 //! much of their work are factorised as pairs, in one pass over the shared columns (see
 //! [`UpLooking::factor`]; same bits as row by row): on the SICNav MPC's KKT systems the
 //! second rows of the pairs take 32–44 % of the multiply-adds in their partners' passes, and
-//! SICNav-JMID's factorisations went from 1.30–1.55 to 0.88–0.90 ms per solve.
+//! SICNav-JMID's factorisations went from 1.30–1.55 to 0.88–0.90 ms per solve. Four
+//! consecutive rows that share their work pairwise (rows `k, k+1`, `k+2, k+3` and `k, k+2`)
+//! are factorised as a quad in the same way with four lanes ([`Quad`]): 7–10 % off the
+//! pairs' kernel time on SICNav-JMID's patterns (interleaved A/B in one process).
 //!
 //! The factorisation is of an already permuted matrix given as its upper triangle in
 //! compressed-column form (column `k` holds the rows `i ≤ k`, sorted), with 1×1 pivots in
@@ -51,7 +54,9 @@ pub(super) struct UpLooking {
     /// Pivots `D`.
     d: Vec<f64>,
     /// The rows factorised together: group `g` is row `group_row[g]` alone, or with the next
-    /// row when `group_row[g + 1] − group_row[g] = 2` (see [`UpLooking::factor`]).
+    /// row when `group_row[g + 1] − group_row[g] = 2`, or a quad of four rows when it is 4
+    /// (see [`UpLooking::factor`]; a quad's visits are in the `quad_*` arrays, its entries
+    /// here empty).
     group_row: Vec<u32>,
     /// Group `g`'s column visits: `visit_ptr[g]..visit_ptr[g + 1]` of `visit_col`,
     /// `visit_slot` and `visit_slot2`, ascending in the column.
@@ -67,6 +72,20 @@ pub(super) struct UpLooking {
     /// Dense work vectors of the factorisation, one lane per row of a group (zero between
     /// groups).
     y: Vec<[f64; 2]>,
+    /// The groups of four rows, in order: quad `q`'s visits are `quad_ptr[q]..quad_ptr[q + 1]`
+    /// of `quad_col` / `quad_slots` / `quad_end`.
+    quad_ptr: Vec<usize>,
+    /// Column `i` of each visit of a quad.
+    quad_col: Vec<u32>,
+    /// Slots of `L_{k+m,i}` for the quad's rows `k + m` (or [`NO_SLOT`]).
+    quad_slots: Vec<[u32; 4]>,
+    /// The first of the present slots (the shared pass ends there).
+    quad_end: Vec<u32>,
+    /// The slots of the quad's own entries `L_{k+1,k}, L_{k+2,k}, L_{k+2,k+1}, L_{k+3,k},
+    /// L_{k+3,k+1}, L_{k+3,k+2}` (or [`NO_SLOT`]).
+    quad_inner: Vec<[u32; 6]>,
+    /// Work vectors of the quads (zero between factorisations).
+    y4: Vec<[f64; 4]>,
 }
 
 /// No entry (a visit of one row of a pair only, or no `L_{k+1,k}`).
@@ -156,6 +175,12 @@ impl UpLooking {
             visit_slot2: groups.slot2,
             pair_slot: groups.pair_slot,
             y: vec![[0.0; 2]; dim],
+            quad_ptr: groups.quad_ptr,
+            quad_col: narrow(groups.quad_col)?,
+            quad_slots: groups.quad_slots,
+            quad_end: groups.quad_end,
+            quad_inner: groups.quad_inner,
+            y4: vec![[0.0; 4]; dim],
         })
     }
 
@@ -184,7 +209,8 @@ impl UpLooking {
     /// its own `L_{k+1,k}`. Every `y_r`, `L` and `d` gets the same operations in the same
     /// order as row by row, so the factor is the same bit for bit (test
     /// `row_pairs_give_every_bit_of_the_row_by_row_kernel`); the pairs halve the index and
-    /// value loads and the loop exits of the shared work, and the two lanes vectorise.
+    /// value loads and the loop exits of the shared work, and the two lanes vectorise. Groups
+    /// of four rows take the same scheme with four lanes ([`Quad::factor`]).
     pub(super) fn factor(&mut self, a: SparseColMatRef<'_, usize, f64>) -> usize {
         let (col_ptr, row_idx, val) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
         let dim = self.dim;
@@ -206,8 +232,25 @@ impl UpLooking {
         );
         let pair_slot = &self.pair_slot[..];
         let (l_val, d) = (&mut self.l_val[..], &mut self.d[..dim]);
+        let mut quad = 0;
         for g in 0..pair_slot.len() {
             let k = group_row[g] as usize;
+            if group_row[g + 1] as usize == k + 4 {
+                let q = Quad {
+                    visits: self.quad_ptr[quad]..self.quad_ptr[quad + 1],
+                    col: &self.quad_col,
+                    slots: &self.quad_slots,
+                    end: &self.quad_end,
+                    inner: self.quad_inner[quad],
+                };
+                quad += 1;
+                let l = (l_col_ptr, l_row_idx, &mut *l_val, &mut *d);
+                if let Err(r) = q.factor((col_ptr, row_idx, val), l, &mut self.y4, k) {
+                    self.y4.iter_mut().for_each(|v| *v = [0.0; 4]);
+                    return r;
+                }
+                continue;
+            }
             let paired = group_row[g + 1] as usize == k + 2;
             // Every index below was built by `new` (rows of L < dim, slots < nnz(L),
             // l_col_ptr[i] ≤ s for every slot s of column i, visit columns i < k with their
@@ -347,6 +390,124 @@ impl UpLooking {
     }
 }
 
+/// One group of four rows `k..k + 4` of [`UpLooking::factor`]: its column visits and its own
+/// entries.
+struct Quad<'a> {
+    visits: std::ops::Range<usize>,
+    col: &'a [u32],
+    slots: &'a [[u32; 4]],
+    end: &'a [u32],
+    inner: [u32; 6],
+}
+
+impl Quad<'_> {
+    /// Rows `k..k + 4` (the pairs' scheme with four lanes): one pass over each column
+    /// `i < k` the rows visit, for the entries above row `k`; then column `i`'s entries in
+    /// the rows `k + m`, in order, each giving `L_{k+m,i}` and updating the later rows' `y`
+    /// at row `k + m`; then each row in turn visits the quad's columns before it. `y4` is zero
+    /// on entry and on success. `Err(r)`: row `r`'s pivot is exactly zero or not finite.
+    #[allow(clippy::type_complexity)]
+    fn factor(
+        &self,
+        (col_ptr, row_idx, val): (&[usize], &[usize], &[f64]),
+        (l_col_ptr, l_row_idx, l_val, d): (&[usize], &[u32], &mut [f64], &mut [f64]),
+        y4: &mut [[f64; 4]],
+        k: usize,
+    ) -> Result<(), usize> {
+        let dim = d.len();
+        assert!(k + 4 <= dim && y4.len() == dim);
+        for lane in 0..4 {
+            for p in col_ptr[k + lane]..col_ptr[k + lane + 1] {
+                let i = row_idx[p];
+                debug_assert!(i < dim);
+                // SAFETY: i is a row index of a compressed-column matrix with `dim` rows
+                // (faer's invariant; nrows == dim asserted by the caller == y4.len()).
+                unsafe { y4.get_unchecked_mut(i)[lane] += *val.get_unchecked(p) };
+            }
+        }
+        let mut dk = [0.0; 4];
+        for (m, dm) in dk.iter_mut().enumerate() {
+            *dm = std::mem::take(&mut y4[k + m][m]);
+        }
+        for e in self.visits.clone() {
+            let (i, s, end) = (self.col[e] as usize, self.slots[e], self.end[e] as usize);
+            debug_assert!(i < k && s.iter().any(|&t| t != NO_SLOT));
+            // SAFETY: built by `new`: i < k, the present slots lie in column i of L (rows
+            // k..k + 4, so `end` is one of them and the entries before it are rows < k), and
+            // every row index of L is < dim.
+            unsafe {
+                let start = *l_col_ptr.get_unchecked(i);
+                let di = *d.get_unchecked(i);
+                let yi = *y4.get_unchecked(i);
+                if yi.iter().all(|&v| v == 0.0) {
+                    let zero = 0.0f64.copysign(di);
+                    for &t in s.iter().filter(|&&t| t != NO_SLOT) {
+                        *l_val.get_unchecked_mut(t as usize) = zero;
+                    }
+                    continue;
+                }
+                *y4.get_unchecked_mut(i) = [0.0; 4];
+                for q in start..end {
+                    let r = *l_row_idx.get_unchecked(q) as usize;
+                    let l = *l_val.get_unchecked(q);
+                    let yr = y4.get_unchecked_mut(r);
+                    for j in 0..4 {
+                        yr[j] -= l * yi[j];
+                    }
+                }
+                // The quad's rows in column i, in order; a lane whose row is not in column i
+                // holds y_i = +0, and `y − L·(+0)` is `y`.
+                for m in 0..4 {
+                    let t = s[m];
+                    if t == NO_SLOT {
+                        continue;
+                    }
+                    let l = yi[m] / di;
+                    *l_val.get_unchecked_mut(t as usize) = l;
+                    dk[m] -= l * yi[m];
+                    let yk = y4.get_unchecked_mut(k + m);
+                    for j in m + 1..4 {
+                        yk[j] -= l * yi[j];
+                    }
+                }
+            }
+        }
+        // Each row's visits of the quad's columns before it: entries (row m, column p) in
+        // the order of `inner`, with column p's entries above row m (rows p + 1..m).
+        const INNER: [(usize, usize); 6] = [(1, 0), (2, 0), (2, 1), (3, 0), (3, 1), (3, 2)];
+        let slot_of = |m: usize, p: usize| {
+            INNER
+                .iter()
+                .position(|&e| e == (m, p))
+                .map_or(NO_SLOT, |e| self.inner[e])
+        };
+        for m in 0..4 {
+            for p in 0..m {
+                let v = std::mem::take(&mut y4[k + p][m]);
+                let t = slot_of(m, p);
+                if t == NO_SLOT {
+                    debug_assert!(v == 0.0);
+                    continue;
+                }
+                for r in p + 1..m {
+                    let u = slot_of(r, p);
+                    if u != NO_SLOT {
+                        y4[k + r][m] -= l_val[u as usize] * v;
+                    }
+                }
+                let l = v / d[k + p];
+                l_val[t as usize] = l;
+                dk[m] -= l * v;
+            }
+            if dk[m] == 0.0 || !dk[m].is_finite() {
+                return Err(k + m);
+            }
+            d[k + m] = dk[m];
+        }
+        Ok(())
+    }
+}
+
 /// The up-looking kernel on its own, for the kernel benchmark (`benches/uplooking.rs`); not
 /// part of the supported API (the solver reaches it through [`super::SparseLdl`]).
 #[doc(hidden)]
@@ -381,12 +542,19 @@ struct RowGroups {
     slot: Vec<u32>,
     slot2: Vec<u32>,
     pair_slot: Vec<u32>,
+    quad_ptr: Vec<usize>,
+    quad_col: Vec<usize>,
+    quad_slots: Vec<[u32; 4]>,
+    quad_end: Vec<u32>,
+    quad_inner: Vec<[u32; 6]>,
 }
 
 impl RowGroups {
     /// Rows `k, k + 1` form a pair when the work they share (the multiply-adds of row `k`'s
     /// visits of columns that row `k + 1` visits too) is at least a quarter of their
-    /// multiply-adds together; every other row is alone. The slots fit in `u32` (checked by
+    /// multiply-adds together; rows `k..k + 4` form a quad when the pairs `(k, k + 1)`,
+    /// `(k + 2, k + 3)` and `(k, k + 2)` share that much (tried first); every other row is
+    /// alone. The slots fit in `u32` (checked by
     /// the caller: fewer than `NO_SLOT` entries in `L`).
     fn new(l_col_ptr: &[usize], row_ptr: &[usize], row_col: &[usize], row_slot: &[usize]) -> Self {
         let dim = row_ptr.len() - 1;
@@ -399,10 +567,62 @@ impl RowGroups {
             slot: Vec::new(),
             slot2: Vec::new(),
             pair_slot: Vec::new(),
+            quad_ptr: vec![0],
+            quad_col: Vec::new(),
+            quad_slots: Vec::new(),
+            quad_end: Vec::new(),
+            quad_inner: Vec::new(),
         };
+        // Row a's work in the columns that row b visits too, against their work together.
+        let shares = |a: usize, b: usize| {
+            let cols_b = &row_col[row_ptr[b]..row_ptr[b + 1]];
+            let shared = (row_ptr[a]..row_ptr[a + 1])
+                .filter(|&e| cols_b.binary_search(&row_col[e]).is_ok())
+                .map(work)
+                .sum::<usize>();
+            shared > 0 && 4 * shared >= macs(a) + macs(b)
+        };
+        let mut slot_in_row = vec![NO_SLOT; dim];
         let mut k = 0;
         while k < dim {
             g.row.push(k);
+            if k + 3 < dim && shares(k, k + 1) && shares(k + 2, k + 3) && shares(k, k + 2) {
+                // A quad: the union of the rows' columns before k, with each row's slot.
+                let mut cols: Vec<usize> = (k..k + 4)
+                    .flat_map(|r| row_col[row_ptr[r]..row_ptr[r + 1]].iter().copied())
+                    .filter(|&c| c < k)
+                    .collect();
+                cols.sort_unstable();
+                cols.dedup();
+                let mut slots = vec![[NO_SLOT; 4]; cols.len()];
+                let mut inner = [NO_SLOT; 6];
+                const INNER: [(usize, usize); 6] = [(1, 0), (2, 0), (2, 1), (3, 0), (3, 1), (3, 2)];
+                for m in 0..4 {
+                    for e in row_ptr[k + m]..row_ptr[k + m + 1] {
+                        let c = row_col[e];
+                        if c < k {
+                            slot_in_row[c] = row_slot[e] as u32;
+                        } else if let Some(x) = INNER.iter().position(|&t| t == (m, c - k)) {
+                            inner[x] = row_slot[e] as u32;
+                        }
+                    }
+                    for (j, &c) in cols.iter().enumerate() {
+                        slots[j][m] = std::mem::replace(&mut slot_in_row[c], NO_SLOT);
+                    }
+                }
+                for (j, &c) in cols.iter().enumerate() {
+                    g.quad_col.push(c);
+                    g.quad_slots.push(slots[j]);
+                    g.quad_end
+                        .push(slots[j].iter().copied().min().unwrap_or(NO_SLOT));
+                }
+                g.quad_ptr.push(g.quad_col.len());
+                g.quad_inner.push(inner);
+                g.pair_slot.push(NO_SLOT);
+                g.visit_ptr.push(g.col.len());
+                k += 4;
+                continue;
+            }
             let first = row_ptr[k]..row_ptr[k + 1];
             let second = if k + 1 < dim {
                 // Row k + 1's visits of the columns i < k (its column k, if any, is last).
@@ -587,9 +807,10 @@ mod tests {
         rows
     }
 
-    /// Rows factorised in pairs (`RowGroups`) in a pattern: how many pairs.
-    fn pairs(f: &UpLooking) -> usize {
-        f.group_row.windows(2).filter(|w| w[1] - w[0] == 2).count()
+    /// Rows factorised together (`RowGroups`) in a pattern: how many pairs and quads.
+    fn pairs(f: &UpLooking) -> [usize; 2] {
+        let sizes = f.group_row.windows(2).map(|w| w[1] - w[0]);
+        [2, 4].map(|n| sizes.clone().filter(|&d| d == n).count())
     }
 
     /// `L` and `D` of two factorisations, bit for bit, over the first `done` rows.
@@ -614,7 +835,7 @@ mod tests {
     /// have no exact zeros; `skipping_exact_zeros_keeps_every_bit` covers the zeros.
     #[test]
     fn row_pairs_give_every_bit_of_the_row_by_row_kernel() {
-        let mut paired = 0;
+        let mut paired = [0; 2];
         let banded = |dim: usize, tail: usize| {
             let mut col_ptr = vec![0];
             let mut rows = Vec::new();
@@ -659,7 +880,8 @@ mod tests {
             let a = SparseColMatRef::new(sym.as_ref(), vals);
             let mut fast = UpLooking::new(sym).expect("small pattern");
             let mut reference = fast.clone();
-            paired += pairs(&fast);
+            let [p2, p4] = pairs(&fast);
+            paired = [paired[0] + p2, paired[1] + p4];
             let done = fast.factor(a);
             let (done_ref, _) = factor_without_skip(&mut reference, a);
             assert_eq!(done, dim, "dim {dim}");
@@ -689,8 +911,8 @@ mod tests {
             }
         }
         assert!(
-            paired > 30,
-            "only {paired} row pairs: the test would not exercise them"
+            paired[0] > 10 && paired[1] > 10,
+            "only {paired:?} row pairs and quads: the test would not exercise them"
         );
     }
 
@@ -701,7 +923,7 @@ mod tests {
     #[test]
     fn skipping_exact_zeros_keeps_every_bit() {
         let mut met = 0;
-        let mut pairs_met = 0;
+        let mut pairs_met = [0; 2];
         for (dim, seed) in [(40, 11), (120, 12), (200, 13)] {
             let (sym, vals, _) = matrix(dim, seed);
             let base = UpLooking::new(&sym).expect("small pattern");
@@ -737,11 +959,15 @@ mod tests {
                     "dim {dim} variant {variant}: {done}"
                 );
                 assert_same_bits(&skip, &full, done, &format!("dim {dim} variant {variant}"));
-                pairs_met += pairs(&skip);
+                let [p2, p4] = pairs(&skip);
+                pairs_met = [pairs_met[0] + p2, pairs_met[1] + p4];
             }
         }
         assert!(met > 1000, "the values gave only {met} exact zeros");
-        assert!(pairs_met > 30, "only {pairs_met} row pairs");
+        assert!(
+            pairs_met[0] > 30 && pairs_met[1] > 10,
+            "only {pairs_met:?} row pairs and quads"
+        );
     }
 
     /// A NaN on the diagonal of each row in turn of a pattern with many pairs: the paired
@@ -751,7 +977,8 @@ mod tests {
     fn pairs_stop_at_the_row_by_row_kernel_s_failed_pivot() {
         let (sym, vals, _) = matrix(60, 31);
         let base = UpLooking::new(&sym).expect("small pattern");
-        assert!(pairs(&base) > 5);
+        let [p2, p4] = pairs(&base);
+        assert!(p2 >= 1 && p4 > 2, "{p2} pairs, {p4} quads");
         let mut clean = base.clone();
         assert_eq!(clean.factor(SparseColMatRef::new(sym.as_ref(), &vals)), 60);
         for r in 0..60 {
