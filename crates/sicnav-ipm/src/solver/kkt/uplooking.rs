@@ -79,7 +79,9 @@ pub(super) struct UpLooking {
     quad_col: Vec<u32>,
     /// Slots of `L_{k+m,i}` for the quad's rows `k + m` (or [`NO_SLOT`]).
     quad_slots: Vec<[u32; 4]>,
-    /// The first of the present slots (the shared pass ends there).
+    /// The first of the present slots (the shared pass ends there). Derivable from
+    /// `quad_slots`, but kept: the minimum per visit cost 1–3 % of the kernel on SICNav-JMID
+    /// N = 8's pattern (interleaved A/B).
     quad_end: Vec<u32>,
     /// The slots of the quad's own entries `L_{k+1,k}, L_{k+2,k}, L_{k+2,k+1}, L_{k+3,k},
     /// L_{k+3,k+1}, L_{k+3,k+2}` (or [`NO_SLOT`]).
@@ -390,6 +392,12 @@ impl UpLooking {
     }
 }
 
+/// Position of the quad's own entry `L_{k+m,k+p}` (`p < m < 4`) in [`Quad::inner`]: the
+/// entries row by row, `(1,0), (2,0), (2,1), (3,0), (3,1), (3,2)`.
+const fn quad_inner_index(m: usize, p: usize) -> usize {
+    m * (m - 1) / 2 + p
+}
+
 /// One group of four rows `k..k + 4` of [`UpLooking::factor`]: its column visits and its own
 /// entries.
 struct Quad<'a> {
@@ -397,6 +405,7 @@ struct Quad<'a> {
     col: &'a [u32],
     slots: &'a [[u32; 4]],
     end: &'a [u32],
+    /// Slots of the quad's own entries, at [`quad_inner_index`] (or [`NO_SLOT`]).
     inner: [u32; 6],
 }
 
@@ -472,25 +481,18 @@ impl Quad<'_> {
                 }
             }
         }
-        // Each row's visits of the quad's columns before it: entries (row m, column p) in
-        // the order of `inner`, with column p's entries above row m (rows p + 1..m).
-        const INNER: [(usize, usize); 6] = [(1, 0), (2, 0), (2, 1), (3, 0), (3, 1), (3, 2)];
-        let slot_of = |m: usize, p: usize| {
-            INNER
-                .iter()
-                .position(|&e| e == (m, p))
-                .map_or(NO_SLOT, |e| self.inner[e])
-        };
+        // Each row's visits of the quad's columns before it: entries (row m, column p), with
+        // column p's entries above row m (rows p + 1..m).
         for m in 0..4 {
             for p in 0..m {
                 let v = std::mem::take(&mut y4[k + p][m]);
-                let t = slot_of(m, p);
+                let t = self.inner[quad_inner_index(m, p)];
                 if t == NO_SLOT {
                     debug_assert!(v == 0.0);
                     continue;
                 }
                 for r in p + 1..m {
-                    let u = slot_of(r, p);
+                    let u = self.inner[quad_inner_index(r, p)];
                     if u != NO_SLOT {
                         y4[k + r][m] -= l_val[u as usize] * v;
                     }
@@ -515,13 +517,14 @@ impl Quad<'_> {
 pub struct UpLookingKernel(UpLooking);
 
 impl UpLookingKernel {
-    /// The structure of `L` for the upper-triangle pattern `a` ([`UpLooking::new`]).
+    /// The structure of `L` for the upper-triangle pattern `a` (square, compressed columns,
+    /// rows `≤` column, sorted), or `None` when it does not fit 32-bit indices.
     pub fn new(a: &SymbolicSparseColMat<usize>) -> Option<Self> {
         UpLooking::new(a).map(UpLookingKernel)
     }
 
     /// Numeric factorisation of `a` (that pattern): the number of pivots completed
-    /// ([`UpLooking::factor`]).
+    /// (`dim`, or the index of the first pivot that is exactly zero or not finite).
     pub fn factor(&mut self, a: SparseColMatRef<'_, usize, f64>) -> usize {
         self.0.factor(a)
     }
@@ -532,7 +535,7 @@ impl UpLookingKernel {
     }
 }
 
-/// Which rows [`UpLooking::factor`] solves in pairs, and the merged column visits of each
+/// Which rows [`UpLooking::factor`] solves in pairs or quads, and the merged column visits of each
 /// group (built once per pattern).
 struct RowGroups {
     /// First row of each group, then `dim`.
@@ -596,14 +599,13 @@ impl RowGroups {
                 cols.dedup();
                 let mut slots = vec![[NO_SLOT; 4]; cols.len()];
                 let mut inner = [NO_SLOT; 6];
-                const INNER: [(usize, usize); 6] = [(1, 0), (2, 0), (2, 1), (3, 0), (3, 1), (3, 2)];
                 for m in 0..4 {
                     for e in row_ptr[k + m]..row_ptr[k + m + 1] {
                         let c = row_col[e];
                         if c < k {
                             slot_in_row[c] = row_slot[e] as u32;
-                        } else if let Some(x) = INNER.iter().position(|&t| t == (m, c - k)) {
-                            inner[x] = row_slot[e] as u32;
+                        } else if c - k < m {
+                            inner[quad_inner_index(m, c - k)] = row_slot[e] as u32;
                         }
                     }
                     for (j, &c) in cols.iter().enumerate() {
@@ -613,8 +615,9 @@ impl RowGroups {
                 for (j, &c) in cols.iter().enumerate() {
                     g.quad_col.push(c);
                     g.quad_slots.push(slots[j]);
+                    // NO_SLOT is the largest u32, and at least one slot is present.
                     g.quad_end
-                        .push(slots[j].iter().copied().min().unwrap_or(NO_SLOT));
+                        .push(slots[j].iter().copied().fold(NO_SLOT, u32::min));
                 }
                 g.quad_ptr.push(g.quad_col.len());
                 g.quad_inner.push(inner);
@@ -808,7 +811,7 @@ mod tests {
     }
 
     /// Rows factorised together (`RowGroups`) in a pattern: how many pairs and quads.
-    fn pairs(f: &UpLooking) -> [usize; 2] {
+    fn group_counts(f: &UpLooking) -> [usize; 2] {
         let sizes = f.group_row.windows(2).map(|w| w[1] - w[0]);
         [2, 4].map(|n| sizes.clone().filter(|&d| d == n).count())
     }
@@ -829,7 +832,7 @@ mod tests {
         }
     }
 
-    /// The kernel with rows in pairs against the row-by-row reference, on random patterns
+    /// The kernel with rows in pairs and quads against the row-by-row reference, on random patterns
     /// (with fill, so that consecutive rows share work) and on a banded pattern with a dense
     /// trailing block (the shape of the MPC's KKT systems in AMD order), with values that
     /// have no exact zeros; `skipping_exact_zeros_keeps_every_bit` covers the zeros.
@@ -880,7 +883,7 @@ mod tests {
             let a = SparseColMatRef::new(sym.as_ref(), vals);
             let mut fast = UpLooking::new(sym).expect("small pattern");
             let mut reference = fast.clone();
-            let [p2, p4] = pairs(&fast);
+            let [p2, p4] = group_counts(&fast);
             paired = [paired[0] + p2, paired[1] + p4];
             let done = fast.factor(a);
             let (done_ref, _) = factor_without_skip(&mut reference, a);
@@ -917,7 +920,7 @@ mod tests {
     }
 
     /// Values with exact zeros (and `−0`s) on a pattern with fill, so that many `y_i` are
-    /// exactly zero: the skipping kernel (rows in pairs included) gives `L` and `D` bit for
+    /// exactly zero: the skipping kernel (rows in pairs and quads included) gives `L` and `D` bit for
     /// bit (signed zeros included) as the full row-by-row loop, also where the
     /// factorisation stops early.
     #[test]
@@ -959,7 +962,7 @@ mod tests {
                     "dim {dim} variant {variant}: {done}"
                 );
                 assert_same_bits(&skip, &full, done, &format!("dim {dim} variant {variant}"));
-                let [p2, p4] = pairs(&skip);
+                let [p2, p4] = group_counts(&skip);
                 pairs_met = [pairs_met[0] + p2, pairs_met[1] + p4];
             }
         }
@@ -970,14 +973,14 @@ mod tests {
         );
     }
 
-    /// A NaN on the diagonal of each row in turn of a pattern with many pairs: the paired
-    /// kernel stops at that row (the first or the second of a pair), as row by row, with the
+    /// A NaN on the diagonal of each row in turn of a pattern with pairs and quads: the grouped
+    /// kernel stops at that row (any row of a pair or a quad), as row by row, with the
     /// same bits before it, and the next factorisation is unaffected.
     #[test]
     fn pairs_stop_at_the_row_by_row_kernel_s_failed_pivot() {
         let (sym, vals, _) = matrix(60, 31);
         let base = UpLooking::new(&sym).expect("small pattern");
-        let [p2, p4] = pairs(&base);
+        let [p2, p4] = group_counts(&base);
         assert!(p2 >= 1 && p4 > 2, "{p2} pairs, {p4} quads");
         let mut clean = base.clone();
         assert_eq!(clean.factor(SparseColMatRef::new(sym.as_ref(), &vals)), 60);
