@@ -266,7 +266,7 @@ fn first_step_is_planned_by_the_mpc() {
     let r = planner.last_report().clone();
     eprintln!("{r:?} action {a:?}");
     assert_eq!(r.decision, Decision::Mpc, "{r:?}");
-    assert!(a.v.abs() <= 0.95 && a.omega.abs() <= 1.0472);
+    assert!(a.v.abs() <= 0.95 && a.omega.abs() <= std::f64::consts::FRAC_PI_3 + 1e-9);
 }
 
 #[test]
