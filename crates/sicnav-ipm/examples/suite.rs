@@ -3,10 +3,11 @@
 //! ```text
 //! cargo run --release -p sicnav-ipm --example suite -- [--nl-dir DIR] [--optima FILE]
 //!     [--macmpec-dir DIR] [--rtol R] [--only NAME] [--linear-solver auto|dense|sparse] [--adaptive]
-//!     [--pair-duals] [--verbose]
+//!     [--pair-duals] [--polish-after N] [--verbose]
 //! ```
 //! `--pair-duals` sets [`Settings::mpcc_pair_duals`] (complementarity-consistent start
-//! multipliers for the penalty).
+//! multipliers for the penalty), `--polish-after N` [`Settings::mpcc_polish_after`] (the
+//! branch polish after N penalty iterations).
 //! Defaults: the shared `nlp-tests/hs/nl` folder and `nlp-tests/optima.csv`; MacMPEC models
 //! (`nlp-tests/macmpec`) run when `--macmpec-dir` is given or the default folder exists and
 //! `--nl-dir` was not given.
@@ -28,6 +29,7 @@ fn main() -> ExitCode {
     let mut linear_solver = LinearSolver::Auto;
     let mut barrier = BarrierStrategy::Monotone;
     let mut pair_duals = false;
+    let mut polish_after = 0;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut value = |what: &str| -> Option<String> {
@@ -61,6 +63,10 @@ fn main() -> ExitCode {
             "--verbose" => verbose = true,
             "--adaptive" => barrier = BarrierStrategy::Adaptive,
             "--pair-duals" => pair_duals = true,
+            "--polish-after" => match value("--polish-after").and_then(|v| v.parse().ok()) {
+                Some(v) => polish_after = v,
+                None => return ExitCode::from(2),
+            },
             "--linear-solver" => match value("--linear-solver").as_deref() {
                 Some("auto") => linear_solver = LinearSolver::Auto,
                 Some("dense") => linear_solver = LinearSolver::Dense,
@@ -71,7 +77,7 @@ fn main() -> ExitCode {
                 }
             },
             "-h" | "--help" => {
-                println!("usage: suite [--nl-dir DIR] [--optima FILE] [--macmpec-dir DIR] [--rtol R] [--only NAME] [--linear-solver auto|dense|sparse] [--adaptive] [--pair-duals] [--verbose]");
+                println!("usage: suite [--nl-dir DIR] [--optima FILE] [--macmpec-dir DIR] [--rtol R] [--only NAME] [--linear-solver auto|dense|sparse] [--adaptive] [--pair-duals] [--polish-after N] [--verbose]");
                 return ExitCode::SUCCESS;
             }
             other => {
@@ -97,6 +103,7 @@ fn main() -> ExitCode {
         linear_solver,
         barrier,
         mpcc_pair_duals: pair_duals,
+        mpcc_polish_after: polish_after,
         ..Settings::default()
     };
     let mut rows: Vec<SuiteRow> =

@@ -1089,3 +1089,105 @@ fn iteration_limit_covers_all_outer_solves() {
     );
     assert!(!capped.status().is_solved() || capped.info.mpcc_outer < full.info.mpcc_outer);
 }
+
+/// The branch polish (`Settings::mpcc_polish_after`): cut the penalty's first run after one
+/// iteration, identify `x1` (the smaller side) as the branch, hold it at its bound and solve
+/// the rest: the solution is the penalty's local solution `(1, 0)`, with the pair exactly
+/// complementary (`x1` is 0 bit for bit) and one side reported as fixed.
+#[test]
+fn branch_polish_holds_the_identified_side_at_its_bound() {
+    let polish = Settings {
+        mpcc_polish_after: 1,
+        mpcc_polish_ratio: 0.9,
+        mpcc_polish_threshold: 1.0,
+        ..Settings::default()
+    };
+    let s = solve(scholtes_toy(), polish.clone());
+    assert_eq!(s.status(), Status::Solved, "{:?}", s.info);
+    assert_eq!(s.info.mpcc_polish_fixed, 1, "{:?}", s.info);
+    assert_eq!(s.x[1], 0.0);
+    assert!((s.x[0] - 1.0).abs() < 1e-6 && (s.info.objective - 1.0).abs() < 1e-6);
+    assert_eq!(s.info.complementarity_pairs, 0.0);
+    assert!(s.info.mpcc_outer >= 2);
+    // A side that is not clearly at its bound is not fixed: with the default ratio 0.1 the
+    // start's (1, ½) after one iteration has no clear branch, and the polish run is the
+    // plain penalty's (nothing held).
+    let unclear = solve(
+        scholtes_toy(),
+        Settings {
+            mpcc_polish_after: 1,
+            ..Settings::default()
+        },
+    );
+    assert!(unclear.status().is_solved(), "{:?}", unclear.info);
+    assert_eq!(unclear.info.mpcc_polish_fixed, 0, "{:?}", unclear.info);
+    assert!(unclear.x[0].min(unclear.x[1]) < 1e-7);
+}
+
+/// A polish that starts later than the penalty needs changes nothing: every bit of the
+/// solution and every count is the plain penalty's.
+#[test]
+fn branch_polish_after_convergence_is_bitwise_the_penalty() {
+    let plain = solve(scholtes_toy(), Settings::default());
+    let late = solve(
+        scholtes_toy(),
+        Settings {
+            mpcc_polish_after: plain.info.iterations + 1,
+            ..Settings::default()
+        },
+    );
+    assert_eq!(plain.x, late.x);
+    assert_eq!(plain.info.iterations, late.info.iterations);
+    assert_eq!(plain.info.factorizations, late.info.factorizations);
+    assert_eq!(late.info.mpcc_polish_fixed, 0);
+}
+
+/// A polish run that cannot finish in its budget (one iteration, from a cut-short penalty
+/// run) ends the solve at the iteration limit without `mpcc_polish_resume`, and with it
+/// hands the remaining iterations back to the penalty, which solves the problem.
+#[test]
+fn branch_polish_without_a_solution_stops_or_resumes() {
+    let base = Settings {
+        mpcc_polish_after: 1,
+        mpcc_polish_iter: 1,
+        mpcc_polish_ratio: 0.9,
+        mpcc_polish_threshold: 1.0,
+        ..Settings::default()
+    };
+    let stop = solve(
+        scholtes_toy(),
+        Settings {
+            mpcc_polish_resume: false,
+            ..base.clone()
+        },
+    );
+    assert_eq!(stop.status(), Status::MaxIterations, "{:?}", stop.info);
+    assert_eq!(stop.info.iterations, 2, "{:?}", stop.info);
+    assert_eq!(stop.info.mpcc_polish_fixed, 1);
+    let resume = solve(scholtes_toy(), base);
+    assert_eq!(resume.status(), Status::Solved, "{:?}", resume.info);
+    assert!(resume.info.iterations > 2);
+    assert_eq!(resume.info.mpcc_polish_fixed, 0, "{:?}", resume.info);
+    assert!((resume.info.objective - 1.0).abs() < 1e-6, "{:?}", resume.x);
+}
+
+#[test]
+fn branch_polish_settings_are_validated() {
+    for bad in [
+        Settings {
+            mpcc_polish_ratio: 0.0,
+            ..Settings::default()
+        },
+        Settings {
+            mpcc_polish_mu: f64::NAN,
+            ..Settings::default()
+        },
+        Settings {
+            mpcc_polish_iter: 0,
+            ..Settings::default()
+        },
+    ] {
+        assert!(bad.validate().is_err(), "{bad:?}");
+    }
+    assert!(Settings::builder().mpcc_polish_after(20).build().is_ok());
+}

@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release -p sicnav-mpc --example closed_loop -- [planner] [episodes] [record.json]`
 //! (defaults `sicnav-cvg`, 10; env `FIRST=i` starts at episode i; `VERIFY`, `PENALTY`, `CTOL`,
-//! `SLACK_Z`, `SLACK_LIN`, `GOAL_H`, `HUMAN_VMAX`, `TURN_RATE`, `TRO_COST` (the T-RO cost), `HORIZON` (N), `MAX_ITER`, `ACCEPT_VIOL` (the acceptance's largest violation), `BUDGET_MS`, `OLD_SOLVER` (the solver options before 2026-12-22), `SOLVER_TOL`, `WS_PUSH`, `WS_MU`, `STALL_ITER`, `STALL_TOL`, `PAIR_DUALS=0|1`, `SHIFT_DUALS=0|1`, `LIFT=0|1`, `COLD_START=orca|single`, `TRACE=i` change the configuration or print episode i). With a third argument the observations are written there
+//! `SLACK_Z`, `SLACK_LIN`, `GOAL_H`, `HUMAN_VMAX`, `TURN_RATE`, `TRO_COST` (the T-RO cost), `HORIZON` (N), `MAX_ITER`, `ACCEPT_VIOL` (the acceptance's largest violation), `BUDGET_MS`, `OLD_SOLVER` (the solver options before 2026-12-22), `SOLVER_TOL`, `WS_PUSH`, `WS_MU`, `STALL_ITER`, `STALL_TOL`, `POLISH_AFTER` (0: no branch polish), `POLISH_ITER`, `POLISH_MIN_N`, `PAIR_DUALS=0|1`, `SHIFT_DUALS=0|1`, `LIFT=0|1`, `COLD_START=orca|single`, `TRACE=i` change the configuration or print episode i). With a third argument the observations are written there
 //! (one JSON line each: robot, goal, humans, walls) for offline solve-time measurements.
 
 use std::io::Write;
@@ -136,6 +136,9 @@ fn main() {
     set_from_env(&mut config.solver.stall_iterations, "STALL_ITER");
     set_from_env(&mut config.solver.stall_tolerance, "STALL_TOL");
     set_from_env(&mut config.solver.warm_start_mu, "WS_MU");
+    set_from_env(&mut config.solver.branch_polish_after, "POLISH_AFTER");
+    set_from_env(&mut config.solver.branch_polish_iterations, "POLISH_ITER");
+    set_from_env(&mut config.solver.branch_polish_min_horizon, "POLISH_MIN_N");
     if let Ok(p) = std::env::var("PAIR_DUALS") {
         config.solver.complementarity_duals = p != "0";
     }

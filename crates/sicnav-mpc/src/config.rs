@@ -261,6 +261,23 @@ pub struct SolverOptions {
     pub lift_pair_rows: bool,
     /// How a solve without a previous plan is started.
     pub cold_start: ColdStart,
+    /// Branch polish ([`sicnav_ipm::Settings::mpcc_polish_after`]; 0: off): after this
+    /// many penalty iterations without a solution, the complementarity pairs clearly on one
+    /// branch (`λ_j` or its lower-level row's slack `t_j` at 0) are fixed there and the
+    /// restricted problem is solved, for at most
+    /// [`SolverOptions::branch_polish_iterations`] iterations per run; a run without a
+    /// solution ends the solve with its best iterate (which the §1.9 acceptance test then
+    /// judges). Only for horizons of at least [`SolverOptions::branch_polish_min_horizon`].
+    /// Measured on 2026-12-25 (docs/mpc.md "Speed"): at N = 8 the solves of ≥ 40
+    /// iterations fall from 93 to 14 (SICNav-CVG, 100 episodes) and from 111 to 33
+    /// (SICNav-JMID, 60), with fewer lower levels off by more than 1e-3 m/s.
+    pub branch_polish_after: usize,
+    /// Iteration budget of each branch-polish run.
+    pub branch_polish_iterations: usize,
+    /// The branch polish applies to horizons `N ≥` this (at N = 4 it shortened the tails as
+    /// well, but left more lower levels off by more than 1e-3 m/s for SICNav-JMID and
+    /// SICNav-T-RO, so the reference presets keep the plain penalty).
+    pub branch_polish_min_horizon: usize,
 }
 
 impl Default for SolverOptions {
@@ -278,6 +295,9 @@ impl Default for SolverOptions {
             shift_duals: true,
             lift_pair_rows: true,
             cold_start: ColdStart::SingleLevel,
+            branch_polish_after: 20,
+            branch_polish_iterations: 15,
+            branch_polish_min_horizon: 8,
         }
     }
 }
@@ -296,6 +316,9 @@ impl SolverOptions {
             shift_duals: false,
             lift_pair_rows: false,
             cold_start: ColdStart::OrcaRollout,
+            branch_polish_after: 0,
+            branch_polish_iterations: 15,
+            branch_polish_min_horizon: 8,
         }
     }
 }

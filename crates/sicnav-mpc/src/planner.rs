@@ -542,6 +542,18 @@ impl MpcPlanner {
             least_squares_init_duals: false,
             mpcc_pair_duals: self.config.solver.complementarity_duals,
             mpcc_lift_sides: self.config.solver.lift_pair_rows,
+            mpcc_polish_after: if self.config.horizon
+                >= self.config.solver.branch_polish_min_horizon
+            {
+                self.config.solver.branch_polish_after
+            } else {
+                0
+            },
+            mpcc_polish_iter: self.config.solver.branch_polish_iterations.max(1),
+            // A polish run without a solution ends the solve: the acceptance test judges its
+            // best iterate, and the fallbacks cover a rejection (resuming the penalty gave
+            // back most of the shorter tail, docs/mpc.md).
+            mpcc_polish_resume: false,
             ..Settings::default()
         }
     }

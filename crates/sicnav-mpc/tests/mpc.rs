@@ -118,6 +118,10 @@ struct IterationCounts {
     warm_started: usize,
     /// Solves that ended at the iteration limit.
     at_limit: usize,
+    /// Solves of 40 iterations or more.
+    long: usize,
+    /// The most iterations of a solve.
+    most: usize,
 }
 
 impl IterationCounts {
@@ -128,6 +132,8 @@ impl IterationCounts {
             self.warm_started += r.iterations;
         }
         self.at_limit += usize::from(r.status == sicnav_ipm::Status::MaxIterations);
+        self.long += usize::from(r.iterations >= 40);
+        self.most = self.most.max(r.iterations);
     }
 }
 
@@ -235,6 +241,33 @@ fn single_level_cold_start_saves_first_solve_iterations() {
     cvmm.reset(&o);
     cvmm.plan(&o);
     assert_eq!(cvmm.last_report().cold_start_iterations, 0);
+}
+
+/// The branch polish (`SolverOptions::branch_polish_after`, on at `N ≥ 8`) shortens the
+/// long solves of the paper's horizon with the same successes: SICNav-CVG at `N = 8`,
+/// corridor episodes 0..8 (3 → 0 solves of ≥ 40 iterations, the longest 50 → 39; over 100
+/// release episodes 93 → 10 solves of ≥ 40, with 38 → 30 lower levels off by more than
+/// 1e-3 m/s). At `N = 4` it is off and the solves are the same.
+#[test]
+fn branch_polish_shortens_the_long_solves_at_n8() {
+    let run = |after: usize, horizon: usize, episodes: u64| {
+        let mut config = MpcConfig::sicnav_cvg();
+        config.horizon = horizon;
+        config.solver.branch_polish_after = after;
+        let (successes, counts) = corridor_counts("sicnav-cvg", config, 5, episodes);
+        assert_eq!(
+            successes as u64, episodes,
+            "polish after {after}, N = {horizon}"
+        );
+        counts
+    };
+    let (off, on) = (run(0, 8, 8), run(20, 8, 8));
+    assert!(
+        on.long < off.long && on.most < off.most,
+        "with the polish: {on:?}; without: {off:?}"
+    );
+    let (off4, on4) = (run(0, 4, 2), run(20, 4, 2));
+    assert_eq!((off4.all, off4.at_limit), (on4.all, on4.at_limit));
 }
 
 /// Starting each warm-started solve with the previous plan's robot-row multipliers

@@ -395,9 +395,17 @@ impl<P: Nlp> Solver<P> {
             };
             let mut total: Option<Solution> = None;
             let mut outer = 0;
+            let polish_on =
+                self.settings.mpcc_polish_after > 0 && self.settings.mpcc == MpccStrategy::Penalty;
+            let mut polish = Polish::NotStarted;
             let solution = loop {
                 outer += 1;
-                let w = MpccNlp::new(&self.problem, &structure, self.settings.mpcc, param);
+                let fixed = match &polish {
+                    Polish::Active { fixed, .. } => fixed.clone(),
+                    _ => Vec::new(),
+                };
+                let w = MpccNlp::new(&self.problem, &structure, self.settings.mpcc, param)
+                    .with_fixed(fixed);
                 let (nw, mw) = (w.num_vars(), w.num_cons());
                 // The wrapper may have more variables (mixed splits) and rows (relaxation).
                 if let Some(x) = start.x.as_mut() {
@@ -432,6 +440,14 @@ impl<P: Nlp> Solver<P> {
                 let used = total.as_ref().map_or(0, |t| t.info.iterations);
                 let mut run_settings = self.settings.clone();
                 run_settings.max_iter = self.settings.max_iter.saturating_sub(used).max(1);
+                if polish_on {
+                    let budget = match polish {
+                        Polish::NotStarted => self.settings.mpcc_polish_after,
+                        Polish::Active { .. } => self.settings.mpcc_polish_iter,
+                        Polish::Abandoned => usize::MAX,
+                    };
+                    run_settings.max_iter = run_settings.max_iter.min(budget);
+                }
                 let (out, stats) = run_once(
                     &w,
                     &self.pattern,
@@ -441,9 +457,16 @@ impl<P: Nlp> Solver<P> {
                     self.record,
                     deadline,
                 )?;
-                self.perturbation = out.first_perturbation.or(self.perturbation);
+                // The polish's runs, with fixed sides and fewer indefinite penalty blocks, do
+                // not set the inertia-correction memory for the next solve.
+                if !matches!(polish, Polish::Active { .. }) {
+                    self.perturbation = out.first_perturbation.or(self.perturbation);
+                }
                 let full = finish(&w, &self.pattern, out, stats, nw, mw, outer, 0.0);
                 let mut sol = full.clone();
+                if let Polish::Active { fixed, .. } = &polish {
+                    sol.info.mpcc_polish_fixed = fixed.len();
+                }
                 sol.x.truncate(n);
                 sol.z_lower.truncate(n);
                 sol.z_upper.truncate(n);
@@ -472,6 +495,83 @@ impl<P: Nlp> Solver<P> {
                     t.line_search += prev.info.timings.line_search;
                 }
                 let done_ok = sol.info.status.is_solved() && viol <= self.settings.mpcc_tol;
+                if polish_on
+                    && !done_ok
+                    && sol.info.iterations < self.settings.max_iter
+                    && full.x.iter().all(|v| v.is_finite())
+                    && outer < self.settings.mpcc_max_outer.max(1)
+                {
+                    let (ratio, threshold) = (
+                        self.settings.mpcc_polish_ratio,
+                        self.settings.mpcc_polish_threshold,
+                    );
+                    let next = match std::mem::replace(&mut polish, Polish::Abandoned) {
+                        // Start the polish on the branches the iterate is clearly on.
+                        Polish::NotStarted => {
+                            let fixed = w.branch_fixes(&full.x, ratio, threshold, &[]);
+                            let st = polish_start(&full, &fixed, self.settings.mpcc_polish_mu);
+                            polish = Polish::Active {
+                                fixed,
+                                from: Box::new(full.clone()),
+                                param,
+                            };
+                            Some(st)
+                        }
+                        // A polish run solved, but the free pairs' complementarity is not
+                        // met: a larger penalty, and the pairs now clearly on a branch fixed.
+                        Polish::Active {
+                            mut fixed,
+                            from,
+                            param: p0,
+                        } if sol.info.status.is_solved() => {
+                            param *= self.settings.mpcc_factor;
+                            let more = w.branch_fixes(&full.x, ratio, threshold, &fixed);
+                            fixed.extend(more);
+                            let st = polish_start(&full, &fixed, self.settings.mpcc_polish_mu);
+                            polish = Polish::Active {
+                                fixed,
+                                from,
+                                param: p0,
+                            };
+                            Some(st)
+                        }
+                        // A polish run without a solution: back to the penalty where the
+                        // polish started, or the end of the solve.
+                        Polish::Active {
+                            fixed,
+                            from,
+                            param: p0,
+                        } => {
+                            if self.settings.mpcc_polish_resume {
+                                param = p0;
+                                Some(StartPoint {
+                                    x: Some(from.x.clone()),
+                                    y: Some(from.y.clone()),
+                                    zl: Some(from.z_lower.clone()),
+                                    zu: Some(from.z_upper.clone()),
+                                    s: None,
+                                    mu: Some(from.info.mu.clamp(1e-6, 1e-2)),
+                                    bound_push: Some(1e-6),
+                                    perturbation: None,
+                                })
+                            } else {
+                                polish = Polish::Active {
+                                    fixed,
+                                    from,
+                                    param: p0,
+                                };
+                                None
+                            }
+                        }
+                        Polish::Abandoned => None,
+                    };
+                    if let Some(st) = next {
+                        start = st;
+                        start.perturbation = self.perturbation;
+                        total = Some(sol);
+                        continue;
+                    }
+                }
                 let stop = done_ok
                     || !sol.info.status.is_solved()
                     || outer >= self.settings.mpcc_max_outer.max(1)
@@ -506,6 +606,39 @@ impl<P: Nlp> Solver<P> {
         solution.info.timings.total = t0.elapsed();
         solution.info.linear_solver = self.kkt.name();
         Ok(solution)
+    }
+}
+
+/// Where a penalty solve stands with the branch polish ([`Settings::mpcc_polish_after`]).
+enum Polish {
+    NotStarted,
+    /// Polishing with these sides fixed; `from` is the penalty run's solution the polish
+    /// started from, and `param` the penalty then.
+    Active {
+        fixed: Vec<(usize, f64)>,
+        from: Box<Solution>,
+        param: f64,
+    },
+    /// Given up (a polish run without a solution): the plain penalty from there on.
+    Abandoned,
+}
+
+/// The start of a branch-polish run from a penalty run's full solution: its point with
+/// the `fixed` variables at their values, its multipliers, and the barrier parameter `mu`.
+fn polish_start(full: &Solution, fixed: &[(usize, f64)], mu: f64) -> StartPoint {
+    let mut x = full.x.clone();
+    for &(j, v) in fixed {
+        x[j] = v;
+    }
+    StartPoint {
+        x: Some(x),
+        y: Some(full.y.clone()),
+        zl: Some(full.z_lower.clone()),
+        zu: Some(full.z_upper.clone()),
+        s: None,
+        mu: Some(mu),
+        bound_push: Some(1e-6),
+        perturbation: None,
     }
 }
 
@@ -612,6 +745,7 @@ fn finish(
         iterations: out.iterations,
         restoration_iterations: out.restoration_iterations,
         mpcc_outer: outer,
+        mpcc_polish_fixed: 0,
         objective: nlp.objective(&x),
         constraint_violation: st.violation,
         dual_infeasibility: dual,

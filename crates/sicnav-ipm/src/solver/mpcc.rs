@@ -212,6 +212,9 @@ pub(crate) struct MpccNlp<'a> {
     mode: MpccStrategy,
     param: f64,
     scratch: RefCell<Scratch>,
+    /// Variables fixed at a value: the sides of the branches chosen by the polish
+    /// ([`MpccNlp::branch_fixes`]); empty otherwise.
+    fixed: Vec<(usize, f64)>,
 }
 
 impl MpccStructure {
@@ -385,7 +388,51 @@ impl<'a> MpccNlp<'a> {
                 c_at: None,
                 jac_at: None,
             }),
+            fixed: Vec::new(),
         }
+    }
+
+    /// The same problem with the variables `fixed` held at their values (`x_L = x_U`).
+    pub(crate) fn with_fixed(mut self, fixed: Vec<(usize, f64)>) -> Self {
+        self.fixed = fixed;
+        self
+    }
+
+    /// Branch identification for the polish ([`Settings::mpcc_polish_after`]): for every
+    /// pair whose two sides are variables, neither of them in `fixed`, and whose smaller
+    /// side value `s = min(a, b)` satisfies `s ≤ ratio·max(a, b)` and `s ≤ threshold` at
+    /// `x`, that side's variable at its bound (`a` when `a ≤ b`).
+    ///
+    /// [`Settings::mpcc_polish_after`]: crate::Settings::mpcc_polish_after
+    pub(crate) fn branch_fixes(
+        &self,
+        x: &[f64],
+        ratio: f64,
+        threshold: f64,
+        fixed: &[(usize, f64)],
+    ) -> Vec<(usize, f64)> {
+        let mut is_fixed = vec![false; self.st.n];
+        for &(j, _) in fixed {
+            is_fixed[j] = true;
+        }
+        let sc = self.scratch.borrow();
+        let mut out = Vec::new();
+        for (a, b) in &self.st.pairs {
+            let (ComplementaritySide::Variable(i), ComplementaritySide::Variable(j)) =
+                (a.side, b.side)
+            else {
+                continue;
+            };
+            if is_fixed[i] || is_fixed[j] {
+                continue;
+            }
+            let (va, vb) = (self.side_value(a, x, &sc), self.side_value(b, x, &sc));
+            let (lo, hi) = (va.min(vb), va.max(vb));
+            if lo <= ratio * hi && lo <= threshold {
+                out.push(if va <= vb { (i, a.bound) } else { (j, b.bound) });
+            }
+        }
+        out
     }
 
     /// Extends a point of the base problem (length `nb`) with the split variables `w⁺, w⁻`
@@ -698,6 +745,10 @@ impl Nlp for MpccNlp<'_> {
         upper[self.st.nb..]
             .iter_mut()
             .for_each(|v| *v = f64::INFINITY);
+        for &(j, v) in &self.fixed {
+            lower[j] = v;
+            upper[j] = v;
+        }
     }
     fn constraint_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
         self.base

@@ -146,6 +146,33 @@ pub struct Settings {
     /// instances solved both ways (the same 194 of 211 pass), SICNav-CVG's closed loop 242 →
     /// 59 iteration-limited solves in 500 episodes.
     pub mpcc_lift_sides: bool,
+    /// Penalty strategy, branch polish (0: off): when a penalty run ends, at the latest after
+    /// this many iterations, without a solution that satisfies the complementarity, each
+    /// pair whose two sides
+    /// are variables and whose smaller side `s` is clearly at its bound (`s ≤
+    /// mpcc_polish_ratio · (larger side)` and `s ≤ mpcc_polish_threshold`) has that side
+    /// fixed at its bound, and the problem restricted to these branches is solved from the
+    /// current iterate (the tightened NLP of MPCC theory, here keeping the penalty on the
+    /// pairs not fixed). Every point of a branch satisfies its pair exactly, and the
+    /// restricted problem has no penalty cross term `π` at the fixed pairs, which is where
+    /// the penalised problem's Hessian is indefinite. A polish run that ends without a
+    /// solution is handled as [`Settings::mpcc_polish_resume`] says; one that ends with the free
+    /// pairs' complementarity above [`Settings::mpcc_tol`] multiplies `π` by
+    /// [`Settings::mpcc_factor`], fixes the pairs now clearly on a branch and runs again.
+    pub mpcc_polish_after: usize,
+    /// A polish run that ends without a solution hands the remaining iterations back to the
+    /// penalty, from the iterate where the polish started (`true`, the default), or ends
+    /// the solve with the polish's best iterate (`false`: for a caller with a deadline that
+    /// judges the iterate itself, as the MPC's acceptance test does).
+    pub mpcc_polish_resume: bool,
+    /// Iteration budget of each polish run.
+    pub mpcc_polish_iter: usize,
+    /// Branch identification: the smaller side at most this fraction of the larger.
+    pub mpcc_polish_ratio: f64,
+    /// Branch identification: the smaller side at most this (absolute).
+    pub mpcc_polish_threshold: f64,
+    /// Barrier parameter `μ` that every polish run starts from.
+    pub mpcc_polish_mu: f64,
     /// Print one line per iteration to standard error.
     pub verbose: bool,
 }
@@ -186,6 +213,12 @@ impl Default for Settings {
             mpcc_max_outer: 10,
             mpcc_pair_duals: false,
             mpcc_lift_sides: true,
+            mpcc_polish_after: 0,
+            mpcc_polish_resume: true,
+            mpcc_polish_iter: 15,
+            mpcc_polish_ratio: 0.1,
+            mpcc_polish_threshold: 1e-2,
+            mpcc_polish_mu: 1e-4,
             verbose: false,
         }
     }
@@ -258,6 +291,24 @@ impl Settings {
                 why: "need mpcc_init > 0 and mpcc_factor > 1",
             });
         }
+        if !(self.mpcc_polish_ratio > 0.0
+            && self.mpcc_polish_threshold > 0.0
+            && self.mpcc_polish_mu > 0.0
+            && self.mpcc_polish_mu.is_finite()
+            && self.mpcc_polish_iter > 0)
+        {
+            return Err(SettingsError {
+                name: "mpcc_polish_ratio/threshold/mu/iter",
+                value: format!(
+                    "{}/{}/{}/{}",
+                    self.mpcc_polish_ratio,
+                    self.mpcc_polish_threshold,
+                    self.mpcc_polish_mu,
+                    self.mpcc_polish_iter
+                ),
+                why: "need ratio, threshold and a finite mu > 0 and iter ≥ 1",
+            });
+        }
         if self.max_iter == 0 {
             return Err(SettingsError {
                 name: "max_iter",
@@ -304,7 +355,9 @@ setters!(
     restoration: bool, perturbation_memory: bool, linear_solver: LinearSolver, dense_threshold: usize,
     sparse_ordering: crate::solver::kkt::KktOrdering,
     mpcc: MpccStrategy, mpcc_tol: f64, mpcc_init: f64, mpcc_relax_init: f64, mpcc_factor: f64,
-    mpcc_max_outer: usize, mpcc_pair_duals: bool, mpcc_lift_sides: bool, verbose: bool,
+    mpcc_max_outer: usize, mpcc_pair_duals: bool, mpcc_lift_sides: bool,
+    mpcc_polish_after: usize, mpcc_polish_resume: bool, mpcc_polish_iter: usize, mpcc_polish_ratio: f64,
+    mpcc_polish_threshold: f64, mpcc_polish_mu: f64, verbose: bool,
 );
 
 impl SettingsBuilder {

@@ -106,8 +106,13 @@ pub struct Info {
     pub iterations: usize,
     /// Iterations spent in the restoration phase.
     pub restoration_iterations: usize,
-    /// Outer complementarity solves (0 without complementarity pairs).
+    /// Outer complementarity solves (0 without complementarity pairs; the branch polish's
+    /// runs count too).
     pub mpcc_outer: usize,
+    /// Pair sides the branch polish held at their bounds in the run that produced this
+    /// solution ([`Settings::mpcc_polish_after`](crate::Settings::mpcc_polish_after); 0
+    /// when that run was not a polish run).
+    pub mpcc_polish_fixed: usize,
     /// Final objective value (as the problem states it, before scaling).
     pub objective: f64,
     /// Final unscaled constraint violation `max_i dist(c_i(x), [c_L, c_U])`.
