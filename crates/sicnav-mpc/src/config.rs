@@ -269,8 +269,9 @@ pub struct SolverOptions {
     /// solution ends the solve with its best iterate (which the §1.9 acceptance test then
     /// judges). Only for horizons of at least [`SolverOptions::branch_polish_min_horizon`].
     /// Measured on 2026-12-25 (docs/mpc.md "Speed"): at N = 8 the solves of ≥ 40
-    /// iterations fall from 93 to 14 (SICNav-CVG, 100 episodes) and from 111 to 33
-    /// (SICNav-JMID, 60), with fewer lower levels off by more than 1e-3 m/s.
+    /// iterations fall from 191 to 20 of 2,230 (SICNav-CVG, 200 episodes; lower levels off
+    /// by more than 1e-3 m/s 82 → 51) and from 181 to 35 of 1,135 (SICNav-JMID, 100
+    /// episodes; 110 → 116), with the same successes.
     pub branch_polish_after: usize,
     /// Iteration budget of each branch-polish run.
     pub branch_polish_iterations: usize,
