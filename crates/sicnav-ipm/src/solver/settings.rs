@@ -148,17 +148,18 @@ pub struct Settings {
     pub mpcc_lift_sides: bool,
     /// Penalty strategy, branch polish (0: off): when a penalty run ends, at the latest after
     /// this many iterations, without a solution that satisfies the complementarity, each
-    /// pair whose two sides
-    /// are variables and whose smaller side `s` is clearly at its bound (`s ≤
-    /// mpcc_polish_ratio · (larger side)` and `s ≤ mpcc_polish_threshold`) has that side
-    /// fixed at its bound, and the problem restricted to these branches is solved from the
-    /// current iterate (the tightened NLP of MPCC theory, here keeping the penalty on the
-    /// pairs not fixed). Every point of a branch satisfies its pair exactly, and the
+    /// pair whose two sides are variables and whose smaller side `s` is clearly at its
+    /// bound (`s ≤ mpcc_polish_ratio · (larger side)` and `s ≤ mpcc_polish_threshold`) has
+    /// that side fixed at its bound, and the problem restricted to these branches is solved
+    /// from the current iterate (the tightened NLP of MPCC theory, here keeping the penalty
+    /// on the pairs not fixed). Every point of a branch satisfies its pair exactly, and the
     /// restricted problem has no penalty cross term `π` at the fixed pairs, which is where
     /// the penalised problem's Hessian is indefinite. A polish run that ends without a
-    /// solution is handled as [`Settings::mpcc_polish_resume`] says; one that ends with the free
-    /// pairs' complementarity above [`Settings::mpcc_tol`] multiplies `π` by
-    /// [`Settings::mpcc_factor`], fixes the pairs now clearly on a branch and runs again.
+    /// solution is handled as [`Settings::mpcc_polish_resume`] says; one that ends with the
+    /// free pairs' complementarity above [`Settings::mpcc_tol`] multiplies `π` by
+    /// [`Settings::mpcc_factor`], fixes the pairs now clearly on a branch and runs again
+    /// (within [`Settings::mpcc_max_outer`] runs in all). The penalty's runs before the
+    /// polish alone set the inertia-correction memory for the next solve.
     pub mpcc_polish_after: usize,
     /// A polish run that ends without a solution hands the remaining iterations back to the
     /// penalty, from the iterate where the polish started (`true`, the default), or ends
