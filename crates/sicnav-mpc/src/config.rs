@@ -275,9 +275,9 @@ pub struct SolverOptions {
     pub branch_polish_after: usize,
     /// Iteration budget of each branch-polish run.
     pub branch_polish_iterations: usize,
-    /// The branch polish applies to horizons `N ≥` this (at N = 4 it shortened the tails as
-    /// well, but left more lower levels off by more than 1e-3 m/s for SICNav-JMID and
-    /// SICNav-T-RO, so the reference presets keep the plain penalty).
+    /// The branch polish applies to horizons `N ≥` this: 8 by default (at N = 4 it
+    /// shortened the tails as well, but left more lower levels off by more than 1e-3 m/s for
+    /// SICNav-JMID, SICNav-T-RO and SICNav-np), 4 in [`MpcConfig::sicnav_cvg`].
     pub branch_polish_min_horizon: usize,
 }
 
@@ -411,11 +411,20 @@ impl MpcConfig {
     /// SICNav-CVG: the reference configuration with the bilevel ORCA-KKT human model, and
     /// at most 50 interior-point iterations per solve (the reference acados'
     /// `nlp_solver_max_iter`, §1.9): the solves that would run longer are the hard tail, which
-    /// the cap halves at unchanged closed-loop metrics (docs/mpc.md).
+    /// the cap halves at unchanged closed-loop metrics (docs/mpc.md). The branch polish
+    /// ([`SolverOptions::branch_polish_after`]) is on at every horizon here: at N = 4 it cut
+    /// the solves of ≥ 40 iterations from 107 to 4 in 500 reference episodes with the lower
+    /// levels as close (45 → 41 off by more than 1e-3 m/s) and the same closed loop (500/500,
+    /// 32 → 33 contact steps); the presets derived from this one put it back to N ≥ 8, where
+    /// it loosened their lower levels at N = 4.
     pub fn sicnav_cvg() -> Self {
         MpcConfig {
             human_model: HumanModel::OrcaKkt,
             max_iterations: 50,
+            solver: SolverOptions {
+                branch_polish_min_horizon: 4,
+                ..SolverOptions::default()
+            },
             ..Self::reference()
         }
     }
@@ -430,6 +439,7 @@ impl MpcConfig {
         let mut c = Self::sicnav_cvg();
         c.orca.goal_horizon = 2.0 * c.dt;
         c.orca.max_speed = 0.5;
+        c.solver.branch_polish_min_horizon = SolverOptions::default().branch_polish_min_horizon;
         c
     }
 
@@ -472,6 +482,7 @@ impl MpcConfig {
         c.orca.ksi_scaling = 1.0;
         c.orca.require_cost_decrease = false;
         c.goals = GoalModel::Samples(SampleModel::joint());
+        c.solver.branch_polish_min_horizon = SolverOptions::default().branch_polish_min_horizon;
         c
     }
 

@@ -243,17 +243,18 @@ fn single_level_cold_start_saves_first_solve_iterations() {
     assert_eq!(cvmm.last_report().cold_start_iterations, 0);
 }
 
-/// The branch polish (`SolverOptions::branch_polish_after`, on at `N ≥ 8`) shortens the
-/// long solves of the paper's horizon with the same successes: SICNav-CVG at `N = 8`,
-/// corridor episodes 0..8 (3 → 0 solves of ≥ 40 iterations, the longest 50 → 39; over 100
-/// release episodes 93 → 10 solves of ≥ 40, with 38 → 30 lower levels off by more than
-/// 1e-3 m/s). At `N = 4` it is off and the solves are the same.
+/// The branch polish (`SolverOptions::branch_polish_after`) shortens the long solves with
+/// the same successes: SICNav-CVG at `N = 8`, corridor episodes 0..8 (3 → 0 solves of ≥ 40
+/// iterations, the longest 50 → 39; over 100 release episodes 93 → 10 solves of ≥ 40, with
+/// 38 → 30 lower levels off by more than 1e-3 m/s). Below `branch_polish_min_horizon` it is
+/// off and the solves are the same.
 #[test]
 fn branch_polish_shortens_the_long_solves_at_n8() {
-    let run = |after: usize, horizon: usize, episodes: u64| {
+    let run = |after: usize, horizon: usize, min_horizon: usize, episodes: u64| {
         let mut config = MpcConfig::sicnav_cvg();
         config.horizon = horizon;
         config.solver.branch_polish_after = after;
+        config.solver.branch_polish_min_horizon = min_horizon;
         let (successes, counts) = corridor_counts("sicnav-cvg", config, 5, episodes);
         assert_eq!(
             successes as u64, episodes,
@@ -261,13 +262,30 @@ fn branch_polish_shortens_the_long_solves_at_n8() {
         );
         counts
     };
-    let (off, on) = (run(0, 8, 8), run(20, 8, 8));
+    let (off, on) = (run(0, 8, 8, 8), run(20, 8, 8, 8));
     assert!(
         on.long < off.long && on.most < off.most,
         "with the polish: {on:?}; without: {off:?}"
     );
-    let (off4, on4) = (run(0, 4, 2), run(20, 4, 2));
+    let (off4, on4) = (run(0, 4, 8, 2), run(20, 4, 8, 2));
     assert_eq!((off4.all, off4.at_limit), (on4.all, on4.at_limit));
+}
+
+/// SICNav-CVG polishes at every horizon, the presets derived from it only from `N = 8`
+/// (docs/mpc.md, nineteenth session).
+#[test]
+fn branch_polish_horizons_of_the_presets() {
+    assert_eq!(MpcConfig::sicnav_cvg().solver.branch_polish_min_horizon, 4);
+    for c in [
+        MpcConfig::sicnav_np(),
+        MpcConfig::sicnav_tro(),
+        MpcConfig::sicnav_jmid(),
+        MpcConfig::sicnav_imid(),
+        MpcConfig::reference(),
+    ] {
+        assert_eq!(c.solver.branch_polish_min_horizon, 8);
+        assert_eq!(c.solver.branch_polish_after, 20);
+    }
 }
 
 /// Starting each warm-started solve with the previous plan's robot-row multipliers
