@@ -148,7 +148,7 @@ pub enum KktOrdering {
     /// the solver answers with `δ_c > 0`.
     Amd,
     /// AMD on the pattern of `K`, then every constraint row moved after all the variables
-    /// of its Jacobian row (see [`constraints_after_neighbours`]): the unregularised
+    /// of its Jacobian row (see `constraints_after_neighbours`): the unregularised
     /// factorisation exists whenever the KKT matrix has the right inertia, at the price of more
     /// fill (up to 2.4× measured; on the SICNav MPC about 6× slower factorisations).
     #[default]
