@@ -415,8 +415,8 @@ impl MpcConfig {
     /// ([`SolverOptions::branch_polish_after`]) is on at every horizon here: at N = 4 it cut
     /// the solves of ≥ 40 iterations from 107 to 4 in 500 reference episodes with the lower
     /// levels as close (45 → 41 off by more than 1e-3 m/s) and the same closed loop (500/500,
-    /// 32 → 33 contact steps); the presets derived from this one put it back to N ≥ 8, where
-    /// it loosened their lower levels at N = 4.
+    /// 32 → 33 contact steps). The presets derived from this one polish only from N = 8:
+    /// at N = 4 the polish loosened their lower levels.
     pub fn sicnav_cvg() -> Self {
         MpcConfig {
             human_model: HumanModel::OrcaKkt,
