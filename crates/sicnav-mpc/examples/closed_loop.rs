@@ -264,6 +264,13 @@ fn main() {
         mean(&|x| 1e3 * x.solver_times[3])
     );
     println!(
+        "branch polish: {} solves ended in a polish run ({} of them at its budget or limit)",
+        r.iter().filter(|x| x.polish_fixed > 0).count(),
+        r.iter()
+            .filter(|x| x.polish_fixed > 0 && x.status == sicnav_ipm::Status::MaxIterations)
+            .count()
+    );
+    println!(
         "line search: mean {:.3} ms per solve evaluating {:.2} trial points per iteration",
         mean(&|x| 1e3 * x.line_search_time),
         r.iter().map(|x| x.trial_points).sum::<usize>() as f64

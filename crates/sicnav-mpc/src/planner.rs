@@ -85,8 +85,11 @@ pub struct StepReport {
     /// Interior-point iterations of the cold start's single-level solve (0 if none ran or it
     /// was not used: [`ColdStart::SingleLevel`](crate::ColdStart)).
     pub cold_start_iterations: usize,
-    /// Outer (penalty) solves of the complementarity loop.
+    /// Outer (penalty) solves of the complementarity loop (branch-polish runs included).
     pub outer: usize,
+    /// Complementarity sides the branch polish held at their bounds in the run that gave
+    /// the solution (0: not a polish run; [`SolverOptions::branch_polish_after`](crate::SolverOptions)).
+    pub polish_fixed: usize,
     /// Solver time (s) in function evaluations, Hessian evaluations, KKT factorisations and
     /// KKT solves.
     pub solver_times: [f64; 4],
@@ -622,6 +625,7 @@ impl MpcPlanner {
         self.report.status = sol.status();
         self.report.iterations = sol.info.iterations;
         self.report.outer = sol.info.mpcc_outer;
+        self.report.polish_fixed = sol.info.mpcc_polish_fixed;
         self.report.factorizations = sol.info.factorizations;
         self.report.restoration_iterations = sol.info.restoration_iterations;
         self.report.size = [sol.x.len(), sol.constraints.len()];

@@ -122,6 +122,8 @@ struct IterationCounts {
     long: usize,
     /// The most iterations of a solve.
     most: usize,
+    /// Solves whose solution came from a branch-polish run.
+    polished: usize,
 }
 
 impl IterationCounts {
@@ -134,6 +136,7 @@ impl IterationCounts {
         self.at_limit += usize::from(r.status == sicnav_ipm::Status::MaxIterations);
         self.long += usize::from(r.iterations >= 40);
         self.most = self.most.max(r.iterations);
+        self.polished += usize::from(r.polish_fixed > 0);
     }
 }
 
@@ -267,8 +270,10 @@ fn branch_polish_shortens_the_long_solves_at_n8() {
         on.long < off.long && on.most < off.most,
         "with the polish: {on:?}; without: {off:?}"
     );
+    assert!(on.polished > 0 && off.polished == 0, "{on:?} / {off:?}");
     let (off4, on4) = (run(0, 4, 8, 2), run(20, 4, 8, 2));
     assert_eq!((off4.all, off4.at_limit), (on4.all, on4.at_limit));
+    assert_eq!(on4.polished, 0);
 }
 
 /// SICNav-CVG polishes at every horizon, the presets derived from it only from `N = 8`
