@@ -273,7 +273,7 @@ pub struct SolverOptions {
     /// by more than 1e-3 m/s 82 → 51) and from 181 to 35 of 1,135 (SICNav-JMID, 100
     /// episodes; 110 → 116), with the same successes.
     pub branch_polish_after: usize,
-    /// Iteration budget of each branch-polish run.
+    /// Iteration budget of each branch-polish run (0 counts as 1).
     pub branch_polish_iterations: usize,
     /// The branch polish applies to horizons `N ≥` this: 8 by default (at N = 4 it
     /// shortened the tails as well, but left more lower levels off by more than 1e-3 m/s for

@@ -505,11 +505,12 @@ impl<P: Nlp> Solver<P> {
                         self.settings.mpcc_polish_ratio,
                         self.settings.mpcc_polish_threshold,
                     );
-                    let next = match std::mem::replace(&mut polish, Polish::Abandoned) {
+                    let mu = self.settings.mpcc_polish_mu;
+                    let next = match &mut polish {
                         // Start the polish on the branches the iterate is clearly on.
                         Polish::NotStarted => {
                             let fixed = w.branch_fixes(&full.x, ratio, threshold, &[]);
-                            let st = polish_start(&full, &fixed, self.settings.mpcc_polish_mu);
+                            let st = restart_point(&full, &fixed, mu, self.perturbation);
                             polish = Polish::Active {
                                 fixed,
                                 from: Box::new(full.clone()),
@@ -519,55 +520,27 @@ impl<P: Nlp> Solver<P> {
                         }
                         // A polish run solved, but the free pairs' complementarity is not
                         // met: a larger penalty, and the pairs now clearly on a branch fixed.
-                        Polish::Active {
-                            mut fixed,
-                            from,
-                            param: p0,
-                        } if sol.info.status.is_solved() => {
+                        Polish::Active { fixed, .. } if sol.info.status.is_solved() => {
                             param *= self.settings.mpcc_factor;
-                            let more = w.branch_fixes(&full.x, ratio, threshold, &fixed);
+                            let more = w.branch_fixes(&full.x, ratio, threshold, fixed);
                             fixed.extend(more);
-                            let st = polish_start(&full, &fixed, self.settings.mpcc_polish_mu);
-                            polish = Polish::Active {
-                                fixed,
-                                from,
-                                param: p0,
-                            };
-                            Some(st)
+                            Some(restart_point(&full, fixed, mu, self.perturbation))
                         }
                         // A polish run without a solution: back to the penalty where the
                         // polish started, or the end of the solve.
                         Polish::Active {
-                            fixed,
-                            from,
-                            param: p0,
-                        } => {
-                            if self.settings.mpcc_polish_resume {
-                                param = p0;
-                                Some(StartPoint {
-                                    x: Some(from.x.clone()),
-                                    y: Some(from.y.clone()),
-                                    zl: Some(from.z_lower.clone()),
-                                    zu: Some(from.z_upper.clone()),
-                                    s: None,
-                                    mu: Some(from.info.mu.clamp(1e-6, 1e-2)),
-                                    bound_push: Some(1e-6),
-                                    perturbation: None,
-                                })
-                            } else {
-                                polish = Polish::Active {
-                                    fixed,
-                                    from,
-                                    param: p0,
-                                };
-                                None
-                            }
+                            from, param: p0, ..
+                        } if self.settings.mpcc_polish_resume => {
+                            param = *p0;
+                            let mu = from.info.mu.clamp(1e-6, 1e-2);
+                            let st = restart_point(from, &[], mu, self.perturbation);
+                            polish = Polish::Abandoned;
+                            Some(st)
                         }
-                        Polish::Abandoned => None,
+                        Polish::Active { .. } | Polish::Abandoned => None,
                     };
                     if let Some(st) = next {
                         start = st;
-                        start.perturbation = self.perturbation;
                         total = Some(sol);
                         continue;
                     }
@@ -582,16 +555,12 @@ impl<P: Nlp> Solver<P> {
                     }
                     break sol;
                 }
-                start = StartPoint {
-                    x: Some(full.x.clone()),
-                    y: Some(full.y.clone()),
-                    zl: Some(full.z_lower.clone()),
-                    zu: Some(full.z_upper.clone()),
-                    s: None,
-                    mu: Some((full.info.mu * 10.0).clamp(1e-6, 1e-2)),
-                    bound_push: Some(1e-6),
-                    perturbation: self.perturbation,
-                };
+                start = restart_point(
+                    &full,
+                    &[],
+                    (full.info.mu * 10.0).clamp(1e-6, 1e-2),
+                    self.perturbation,
+                );
                 match self.settings.mpcc {
                     MpccStrategy::Penalty => param *= self.settings.mpcc_factor,
                     MpccStrategy::Relaxation => {
@@ -623,9 +592,15 @@ enum Polish {
     Abandoned,
 }
 
-/// The start of a branch-polish run from a penalty run's full solution: its point with
-/// the `fixed` variables at their values, its multipliers, and the barrier parameter `mu`.
-fn polish_start(full: &Solution, fixed: &[(usize, f64)], mu: f64) -> StartPoint {
+/// The warm start of the next outer run from a run's full (wrapper-sized) solution: its
+/// point with the `fixed` variables at their values (the branch polish's), its multipliers,
+/// the barrier parameter `mu`, bound push 1e-6 and the inertia-correction memory.
+fn restart_point(
+    full: &Solution,
+    fixed: &[(usize, f64)],
+    mu: f64,
+    perturbation: Option<Perturbation>,
+) -> StartPoint {
     let mut x = full.x.clone();
     for &(j, v) in fixed {
         x[j] = v;
@@ -638,7 +613,7 @@ fn polish_start(full: &Solution, fixed: &[(usize, f64)], mu: f64) -> StartPoint 
         s: None,
         mu: Some(mu),
         bound_push: Some(1e-6),
-        perturbation: None,
+        perturbation,
     }
 }
 
