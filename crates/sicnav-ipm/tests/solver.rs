@@ -1120,7 +1120,11 @@ fn branch_polish_holds_the_identified_side_at_its_bound() {
         },
     );
     assert!(unclear.status().is_solved(), "{:?}", unclear.info);
-    assert!(unclear.info.mpcc_outer >= 2, "the polish ran: {:?}", unclear.info);
+    assert!(
+        unclear.info.mpcc_outer >= 2,
+        "the polish ran: {:?}",
+        unclear.info
+    );
     assert_eq!(unclear.info.mpcc_polish_fixed, 0, "{:?}", unclear.info);
     assert!(unclear.x[0].min(unclear.x[1]) < 1e-7);
 }

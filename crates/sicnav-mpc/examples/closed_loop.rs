@@ -264,7 +264,7 @@ fn main() {
         mean(&|x| 1e3 * x.solver_times[3])
     );
     println!(
-        "branch polish: {} solves ended in a polish run ({} of them at its budget or limit)",
+        "branch polish: {} solves ended in a polish run that fixed sides ({} of them at its budget or limit)",
         r.iter().filter(|x| x.polish_fixed > 0).count(),
         r.iter()
             .filter(|x| x.polish_fixed > 0 && x.status == sicnav_ipm::Status::MaxIterations)

@@ -88,7 +88,8 @@ pub struct StepReport {
     /// Outer (penalty) solves of the complementarity loop (branch-polish runs included).
     pub outer: usize,
     /// Complementarity sides the branch polish held at their bounds in the run that gave
-    /// the solution (0: not a polish run; [`SolverOptions::branch_polish_after`](crate::SolverOptions)).
+    /// the solution (0: not a polish run, or one that fixed nothing;
+    /// [`SolverOptions::branch_polish_after`](crate::SolverOptions)).
     pub polish_fixed: usize,
     /// Solver time (s) in function evaluations, Hessian evaluations, KKT factorisations and
     /// KKT solves.

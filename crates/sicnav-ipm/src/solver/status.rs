@@ -111,7 +111,8 @@ pub struct Info {
     pub mpcc_outer: usize,
     /// Pair sides the branch polish held at their bounds in the run that produced this
     /// solution ([`Settings::mpcc_polish_after`](crate::Settings::mpcc_polish_after); 0
-    /// when that run was not a polish run).
+    /// when that run was not a polish run, or a polish run that found no pair clearly on a
+    /// branch).
     pub mpcc_polish_fixed: usize,
     /// Final objective value (as the problem states it, before scaling).
     pub objective: f64,
