@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release -p sicnav-mpc --example closed_loop -- [planner] [episodes] [record.json]`
 //! (defaults `sicnav-cvg`, 10; env `FIRST=i` starts at episode i; `VERIFY`, `PENALTY`, `CTOL`,
-//! `SLACK_Z`, `SLACK_LIN`, `GOAL_H`, `HUMAN_VMAX`, `TURN_RATE`, `TRO_COST` (the T-RO cost), `HORIZON` (N), `MAX_ITER`, `ACCEPT_VIOL` (the acceptance's largest violation), `BUDGET_MS`, `OLD_SOLVER` (the solver options before 2026-12-22), `SOLVER_TOL`, `WS_PUSH`, `WS_MU`, `STALL_ITER`, `STALL_TOL`, `POLISH_AFTER` (0: no branch polish), `POLISH_ITER`, `POLISH_MIN_N`, `PAIR_DUALS=0|1`, `SHIFT_DUALS=0|1`, `LIFT=0|1`, `COLD_START=orca|single`, `TRACE=i` change the configuration or print episode i). With a third argument the observations are written there
+//! `SLACK_Z`, `SLACK_LIN`, `GOAL_H`, `HUMAN_VMAX`, `TURN_RATE`, `TRO_COST` (the T-RO cost), `HORIZON` (N), `MAX_ITER`, `ACCEPT_VIOL` (the acceptance's largest violation), `BUDGET_MS`, `OLD_SOLVER` (the solver options before 2026-12-22), `SOLVER_TOL`, `WS_PUSH`, `WS_MU`, `STALL_ITER`, `STALL_TOL`, `POLISH_AFTER` (0: no branch polish), `POLISH_ITER`, `POLISH_MIN_N`, `PAIR_DUALS=0|1`, `SHIFT_DUALS=0|1`, `LIFT=0|1`, `COLD_START=orca|single`, `TRACE=i` change the configuration or print episode i; `HARDLOG=k` lists every solve of at least k iterations on standard error, under its episode). With a third argument the observations are written there
 //! (one JSON line each: robot, goal, humans, walls) for offline solve-time measurements.
 
 use std::io::Write;
@@ -21,6 +21,8 @@ struct Recorder {
     observations: Vec<Observation>,
     record: bool,
     trace: bool,
+    /// List the solves of at least this many iterations (`HARDLOG`).
+    hard_log: Option<usize>,
 }
 
 impl Planner for Recorder {
@@ -34,6 +36,18 @@ impl Planner for Recorder {
         let a = self.inner.plan(o);
         self.reports.push(self.inner.last_report().clone());
         let r = self.inner.last_report();
+        if self.hard_log.is_some_and(|k| r.iterations >= k) {
+            eprintln!(
+                "  t {:.2}: {} iterations, {} outer, {} sides fixed, {:?}, {:?}, lower level off by {:?} m/s",
+                o.time,
+                r.iterations,
+                r.outer,
+                r.polish_fixed,
+                r.status,
+                r.decision,
+                r.verification.map(|v| v.max_velocity_error)
+            );
+        }
         if r.time > self.inner.config().time_budget.as_secs_f64() * 1.1 {
             eprintln!(
                 "over budget at t {:.2}: {:.1} ms (solve {:.1} ms, {:?}, {} iterations, {} outer, decision {:?})",
@@ -166,6 +180,7 @@ fn main() {
         observations: Vec::new(),
         record: record.is_some(),
         trace: false,
+        hard_log: env("HARDLOG"),
     };
     let trace: Option<u64> = std::env::var("TRACE").ok().and_then(|s| s.parse().ok());
     let scenario = ScenarioConfig::reference();
@@ -176,6 +191,9 @@ fn main() {
         .unwrap_or(0);
     for e in first..first + episodes {
         rec.trace = trace == Some(e);
+        if rec.hard_log.is_some() {
+            eprintln!("episode {e}");
+        }
         let ep = run_episode(&scenario, e, &mut rec).expect("episode");
         let m = &ep.metrics;
         if m.collision_steps > 0 || !m.success {
