@@ -19,7 +19,9 @@
 //! binary, and with `MPC_BENCH_ORCA_COLD=1` the first solve of each episode starts from the
 //! ORCA-robot rollout instead of the single-level plan (`SolverOptions::cold_start`). Each
 //! run records its own planner's episodes (10; `MPC_BENCH_EPISODES=30` records 30, whose p99
-//! is less a matter of single episodes).
+//! is less a matter of single episodes). `MPC_BENCH_MAX_ITER_N8=K` caps the interior-point
+//! iterations of the N = 8 SICNav presets at K (`MpcConfig::max_iterations`; 50 otherwise),
+//! the deadline setting measured in docs/mpc.md ("Speed", twentieth session).
 
 use std::time::Instant;
 
@@ -111,7 +113,13 @@ fn bench(c: &mut Criterion) {
     let old_solver = std::env::var_os("MPC_BENCH_OLD_SOLVER").is_some();
     let no_lift = std::env::var_os("MPC_BENCH_NO_LIFT").is_some();
     let orca_cold = std::env::var_os("MPC_BENCH_ORCA_COLD").is_some();
+    let max_iter_n8: Option<usize> = std::env::var("MPC_BENCH_MAX_ITER_N8")
+        .ok()
+        .and_then(|v| v.parse().ok());
     for (name, mut config) in presets {
+        if let (Some(k), true) = (max_iter_n8, config.horizon == 8 && name != "mpc-cvmm") {
+            config.max_iterations = k;
+        }
         if old_solver {
             config.solver = sicnav::mpc::SolverOptions::before_2026_12_22();
         }
@@ -142,6 +150,9 @@ fn bench(c: &mut Criterion) {
         let mut solve_times = Vec::with_capacity(calls.len());
         let (mut parts, mut factorizations, mut total_iterations) = ([0.0f64; 4], 0usize, 0usize);
         let (mut line_search, mut trial_points) = (0.0f64, 0usize);
+        // (time ms, first of its episode, iterations, restoration iterations, outer runs,
+        // factorisations, solver ms) of every call, for the slowest calls' line.
+        let mut per_call = Vec::with_capacity(calls.len());
         for &(first, o) in &calls {
             if first {
                 planner.reset(o);
@@ -150,6 +161,15 @@ fn bench(c: &mut Criterion) {
             let _ = planner.plan(o);
             times.push(t.elapsed().as_secs_f64() * 1e3);
             let report = planner.last_report();
+            per_call.push((
+                t.elapsed().as_secs_f64() * 1e3,
+                first,
+                report.iterations,
+                report.restoration_iterations,
+                report.outer,
+                report.factorizations,
+                report.solve_time * 1e3,
+            ));
             iterations.push(report.iterations as f64);
             solve_times.push(report.solve_time * 1e3);
             for (p, s) in parts.iter_mut().zip(report.solver_times) {
@@ -185,6 +205,18 @@ fn bench(c: &mut Criterion) {
             factorizations as f64 / total_iterations.max(1) as f64,
             trial_points as f64 / total_iterations.max(1) as f64,
         );
+        per_call.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let slowest: Vec<String> = per_call
+            .iter()
+            .take(4)
+            .map(|&(ms, first, it, rest, outer, fact, solve)| {
+                format!(
+                    "{ms:.2} ms ({}solver {solve:.2}, {it} iterations, {fact} factorisations, {outer} outer, {rest} restoration)",
+                    if first { "first of its episode, " } else { "" }
+                )
+            })
+            .collect();
+        eprintln!("{label}: slowest calls: {}", slowest.join("; "));
         let mut k = 0usize;
         group.bench_function(label, |b| {
             b.iter(|| {

@@ -853,6 +853,58 @@ fn restoration_iterations_appear_in_the_log_and_the_statistics() {
     assert!(s.log.windows(2).all(|w| w[1].iter == w[0].iter + 1));
 }
 
+/// A solver keeps its restoration phase's KKT backend (and its symbolic analysis) from one
+/// restoration phase to the next; the kept backend must give every bit of what a new one
+/// gives: the second solve of a kept solver against a new solver's first, both through the
+/// restoration phase, sparse and dense.
+#[test]
+fn a_kept_restoration_backend_gives_the_same_solve() {
+    let infeasible = || {
+        Toy::new(&[0.0, 0.0])
+            .row(&[(0, 1.0), (1, 1.0)], 1.0, f64::INFINITY)
+            .row(&[(0, 1.0), (1, 1.0)], f64::NEG_INFINITY, 0.0)
+    };
+    for linear_solver in [LinearSolver::Sparse, LinearSolver::Dense] {
+        let settings = Settings {
+            linear_solver,
+            ..Settings::default()
+        };
+        let mut kept = Solver::new(infeasible(), settings.clone()).unwrap();
+        kept.set_record_iterations(true);
+        let first = kept.solve().unwrap();
+        let second = kept.solve().unwrap();
+        let mut new = Solver::new(infeasible(), settings).unwrap();
+        new.set_record_iterations(true);
+        let fresh = new.solve().unwrap();
+        assert!(fresh.info.restoration_iterations > 0, "{:?}", fresh.info);
+        for s in [&first, &second] {
+            assert_eq!(s.status(), fresh.status());
+            assert_eq!(s.info.iterations, fresh.info.iterations);
+            assert_eq!(
+                s.info.restoration_iterations,
+                fresh.info.restoration_iterations
+            );
+            assert_eq!(s.info.factorizations, fresh.info.factorizations);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&s.x), bits(&fresh.x), "{linear_solver:?}");
+            assert_eq!(bits(&s.y), bits(&fresh.y), "{linear_solver:?}");
+            let log = |s: &sicnav_ipm::Solution| {
+                s.log
+                    .iter()
+                    .map(|r| {
+                        (
+                            r.objective.to_bits(),
+                            r.inf_pr.to_bits(),
+                            r.inf_du.to_bits(),
+                        )
+                    })
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(log(s), log(&fresh), "{linear_solver:?}");
+        }
+    }
+}
+
 /// The least-squares estimate of the constraint multipliers must not depend on the sparse
 /// elimination order: AMD eliminates an equality row before its variable here (the row has
 /// the least degree), where the estimate's system `[I Jᵀ; J 0]` meets an exact zero pivot.

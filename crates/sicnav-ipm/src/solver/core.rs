@@ -11,7 +11,7 @@ use super::iterate::{
 };
 use super::kkt::{KktBackend, KktValues};
 use super::problem_data::{Kind, ProblemData};
-use super::restoration;
+use super::restoration::{self, RestorationKkt};
 use super::settings::{BarrierStrategy, Settings};
 use super::status::{IterationRecord, Status};
 
@@ -152,6 +152,8 @@ pub(crate) struct Algorithm<'p, 'a, 'k> {
     adaptive_free: bool,
     /// Whether this run is a restoration phase (its iterations are logged as such).
     restoration_phase: bool,
+    /// The restoration phase's backend kept across runs (a run without one builds its own).
+    restoration_kkt: Option<&'k mut RestorationKkt>,
     last_kkt_errors: Vec<f64>,
     /// `SICNAV_IPM_TRACE` is set (read once, not per trial point).
     trace: bool,
@@ -209,6 +211,7 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
             short_steps: 0,
             adaptive_free: settings.barrier == BarrierStrategy::Adaptive,
             restoration_phase: false,
+            restoration_kkt: None,
             last_kkt_errors: Vec::new(),
             trace: std::env::var_os("SICNAV_IPM_TRACE").is_some(),
             grad_lag: vec![0.0; n],
@@ -1599,6 +1602,13 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
         self.restoration_phase
     }
 
+    /// Keeps the restoration phase's KKT backend in `kkt` across runs (its symbolic analysis
+    /// is then done once per structure instead of once per restoration phase).
+    pub(crate) fn with_restoration_kkt(mut self, kkt: &'k mut RestorationKkt) -> Self {
+        self.restoration_kkt = Some(kkt);
+        self
+    }
+
     /// Marks this run as a restoration phase (no nested restoration, log records flagged).
     pub(crate) fn as_restoration_phase(mut self) -> Self {
         self.restoration_phase = true;
@@ -1620,6 +1630,11 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
             .max_iter
             .saturating_sub(self.out.iterations)
             .max(1);
+        let mut own = RestorationKkt::default();
+        let kkt = match self.restoration_kkt.as_deref_mut() {
+            Some(kept) => kept,
+            None => &mut own,
+        };
         let result = restoration::restore(
             self.p,
             &self.settings,
@@ -1630,6 +1645,7 @@ impl<'p, 'a, 'k> Algorithm<'p, 'a, 'k> {
             remaining,
             iterations_left,
             self.record,
+            kkt,
         );
         // The restoration run's work counts in this run's statistics; its log records follow
         // this run's, renumbered.

@@ -59,6 +59,7 @@ use kkt::{DenseLdl, KktBackend, KktError, KktPattern, SparseLdl};
 use mpcc::{MpccNlp, MpccStructure};
 use problem_data::Kind;
 use problem_data::ProblemData;
+use restoration::RestorationKkt;
 
 /// Errors in the input of a solve (numerical trouble is a [`Status`], not an error).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -213,6 +214,8 @@ pub struct Solver<P: Nlp> {
     /// The last run's first successful inertia correction (with `perturbation_memory`, the
     /// next run starts there).
     perturbation: Option<Perturbation>,
+    /// The restoration phase's KKT backend, kept from one restoration phase to the next.
+    restoration_kkt: RestorationKkt,
 }
 
 impl<P: Nlp> std::fmt::Debug for Solver<P> {
@@ -256,6 +259,7 @@ impl<P: Nlp> Solver<P> {
             warm: None,
             record: false,
             perturbation: None,
+            restoration_kkt: RestorationKkt::default(),
         })
     }
 
@@ -365,6 +369,7 @@ impl<P: Nlp> Solver<P> {
                 &self.pattern,
                 &self.settings,
                 self.kkt.as_mut(),
+                &mut self.restoration_kkt,
                 &start,
                 self.record,
                 deadline,
@@ -453,6 +458,7 @@ impl<P: Nlp> Solver<P> {
                     &self.pattern,
                     &run_settings,
                     self.kkt.as_mut(),
+                    &mut self.restoration_kkt,
                     &start,
                     self.record,
                     deadline,
@@ -617,12 +623,15 @@ fn restart_point(
     }
 }
 
-/// One interior-point run on `nlp`, whose structure is `pattern` (that of `kkt`).
+/// One interior-point run on `nlp`, whose structure is `pattern` (that of `kkt`); a
+/// restoration phase factors with the backend kept in `restoration_kkt`.
+#[allow(clippy::too_many_arguments)]
 fn run_once(
     nlp: &dyn Nlp,
     pattern: &KktPattern,
     settings: &Settings,
     kkt: &mut dyn KktBackend,
+    restoration_kkt: &mut RestorationKkt,
     start: &StartPoint,
     record: bool,
     deadline: Option<Instant>,
@@ -633,7 +642,9 @@ fn run_once(
         lower: e.lower,
         upper: e.upper,
     })?;
-    let mut out = Algorithm::new(&mut data, settings, kkt, record, deadline).run(start, None);
+    let mut out = Algorithm::new(&mut data, settings, kkt, record, deadline)
+        .with_restoration_kkt(restoration_kkt)
+        .run(start, None);
     // Honour the original variable bounds (the iteration works with relaxed ones).
     for j in 0..data.n {
         out.it.x[j] = out.it.x[j].max(data.xl0[j]).min(data.xu0[j]);

@@ -15,7 +15,7 @@ use std::time::Instant;
 use super::core::{Algorithm, StartPoint};
 use super::filter::Filter;
 use super::iterate::{barrier_value, row_residual, Iterate};
-use super::kkt::{DenseLdl, KktBackend, KktPattern, SparseLdl};
+use super::kkt::{DenseLdl, KktBackend, KktOrdering, KktPattern, SparseLdl};
 use super::nlp::Nlp;
 use super::problem_data::{Kind, ProblemData};
 use super::settings::{LinearSolver, Settings};
@@ -23,6 +23,65 @@ use super::status::Status;
 use crate::check::NlpCallbacks;
 
 const RHO: f64 = 1000.0;
+
+/// The restoration phase's KKT backend, kept by a [`Solver`](super::Solver) from one
+/// restoration phase to the next: its symbolic analysis (the AMD ordering and the elimination
+/// tree of a KKT system of dimension `n + 3m`, about 2–2.6 ms for the N = 8 SICNav problems'
+/// 2,432) depends only on the structure, which every restoration phase of the same problem
+/// shares. A phase whose structure or linear-solver settings differ builds a new one.
+#[derive(Default)]
+pub(crate) struct RestorationKkt {
+    entry: Option<RestorationEntry>,
+    /// Backends built so far.
+    builds: usize,
+}
+
+struct RestorationEntry {
+    pattern: KktPattern,
+    key: (LinearSolver, KktOrdering, usize),
+    backend: Box<dyn KktBackend>,
+}
+
+impl RestorationKkt {
+    /// The backend for `pattern` under `settings`: the kept one if it was built for the same,
+    /// otherwise a new one (kept in its place). `None` if the backend cannot be built.
+    fn backend_for(
+        &mut self,
+        pattern: KktPattern,
+        settings: &Settings,
+    ) -> Option<(&KktPattern, &mut dyn KktBackend)> {
+        let key = (
+            settings.linear_solver,
+            settings.sparse_ordering,
+            settings.dense_threshold,
+        );
+        let kept = self
+            .entry
+            .as_ref()
+            .is_some_and(|e| e.key == key && e.pattern == pattern);
+        if !kept {
+            self.entry = None;
+            let dim = pattern.n + pattern.m;
+            let backend: Box<dyn KktBackend> = match settings.linear_solver {
+                LinearSolver::Dense => Box::new(DenseLdl::new(&pattern).ok()?),
+                LinearSolver::Auto if dim <= settings.dense_threshold => {
+                    Box::new(DenseLdl::new(&pattern).ok()?)
+                }
+                LinearSolver::Sparse | LinearSolver::Auto => {
+                    Box::new(SparseLdl::with_ordering(&pattern, settings.sparse_ordering).ok()?)
+                }
+            };
+            self.entry = Some(RestorationEntry {
+                pattern,
+                key,
+                backend,
+            });
+            self.builds += 1;
+        }
+        let e = self.entry.as_mut()?;
+        Some((&e.pattern, e.backend.as_mut()))
+    }
+}
 
 /// The restoration NLP over the scaled original problem. Variables `(x, p, n)`.
 struct RestorationNlp<'a> {
@@ -160,6 +219,7 @@ pub(crate) fn restore(
     deadline: Option<Instant>,
     max_iter: usize,
     record: bool,
+    kkt: &mut RestorationKkt,
 ) -> Restored {
     let (n, m) = (p.n, p.m);
     let free_row: Vec<bool> = p.ckind.iter().map(|k| *k == Kind::Free).collect();
@@ -249,21 +309,10 @@ pub(crate) fn restore(
         jac_rows,
         jac_cols,
     };
-    let Ok(mut data) = ProblemData::new(&rnlp, &pattern, &inner) else {
+    let Some((pattern, backend)) = kkt.backend_for(pattern, settings) else {
         return fail;
     };
-    let dim = n + 3 * m;
-    let backend: Result<Box<dyn KktBackend>, _> = match settings.linear_solver {
-        LinearSolver::Dense => DenseLdl::new(&pattern).map(|b| Box::new(b) as Box<dyn KktBackend>),
-        LinearSolver::Sparse => SparseLdl::with_ordering(&pattern, settings.sparse_ordering)
-            .map(|b| Box::new(b) as Box<dyn KktBackend>),
-        LinearSolver::Auto if dim <= settings.dense_threshold => {
-            DenseLdl::new(&pattern).map(|b| Box::new(b) as Box<dyn KktBackend>)
-        }
-        LinearSolver::Auto => SparseLdl::with_ordering(&pattern, settings.sparse_ordering)
-            .map(|b| Box::new(b) as Box<dyn KktBackend>),
-    };
-    let Ok(mut backend) = backend else {
+    let Ok(mut data) = ProblemData::new(&rnlp, pattern, &inner) else {
         return fail;
     };
     // Stop as soon as the original problem's violation is 10 % lower and the point is
@@ -298,8 +347,7 @@ pub(crate) fn restore(
         s: Some(it.s.clone()),
         ..StartPoint::default()
     };
-    let alg = Algorithm::new(&mut data, &inner, backend.as_mut(), record, deadline)
-        .as_restoration_phase();
+    let alg = Algorithm::new(&mut data, &inner, backend, record, deadline).as_restoration_phase();
     let out = alg.run(&start, Some(&mut hook));
     fail.iterations = out.iterations;
     fail.factorizations = out.factorizations;
@@ -347,5 +395,51 @@ pub(crate) fn restore(
             fail
         }
         _ => fail,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A diagonal Hessian and one dense row over `n` variables.
+    fn pattern(n: usize) -> KktPattern {
+        KktPattern {
+            n,
+            m: 1,
+            hess_rows: (0..n).collect(),
+            hess_cols: (0..n).collect(),
+            jac_rows: vec![0; n],
+            jac_cols: (0..n).collect(),
+        }
+    }
+
+    fn name(kkt: &mut RestorationKkt, p: KktPattern, s: &Settings) -> (usize, &'static str) {
+        let (p, backend) = kkt.backend_for(p, s).expect("backend");
+        (p.n, backend.name())
+    }
+
+    #[test]
+    fn the_backend_is_kept_for_the_same_structure_and_settings() {
+        let sparse = Settings {
+            linear_solver: LinearSolver::Sparse,
+            ..Settings::default()
+        };
+        let mut kkt = RestorationKkt::default();
+        for _ in 0..3 {
+            assert_eq!(name(&mut kkt, pattern(6), &sparse), (6, "faer-sparse-ldl"));
+        }
+        assert_eq!(kkt.builds, 1);
+        // Another structure: a backend built for it.
+        assert_eq!(name(&mut kkt, pattern(7), &sparse), (7, "faer-sparse-ldl"));
+        assert_eq!(kkt.builds, 2);
+        // Other linear-solver settings: rebuilt as well.
+        let dense = Settings {
+            linear_solver: LinearSolver::Dense,
+            ..Settings::default()
+        };
+        assert_eq!(name(&mut kkt, pattern(7), &dense), (7, "dense-ldl"));
+        assert_eq!(name(&mut kkt, pattern(7), &dense), (7, "dense-ldl"));
+        assert_eq!(kkt.builds, 3);
     }
 }
