@@ -21,7 +21,10 @@
 //! run records its own planner's episodes (10; `MPC_BENCH_EPISODES=30` records 30, whose p99
 //! is less a matter of single episodes). `MPC_BENCH_MAX_ITER_N8=K` caps the interior-point
 //! iterations of the N = 8 SICNav presets at K (`MpcConfig::max_iterations`; 50 otherwise),
-//! the deadline setting measured in docs/mpc.md ("Speed", twentieth session).
+//! the deadline setting measured in docs/mpc.md ("Speed", twentieth session). The untimed
+//! pass is repeated (`MPC_BENCH_PASSES`, 3 by default) and each call's fastest time over the
+//! passes is reported as well: the same solves (checked by their iteration counts), with
+//! fewer of a noisy host's spikes in their quantiles.
 
 use std::time::Instant;
 
@@ -85,6 +88,16 @@ fn bench(c: &mut Criterion) {
             .ok()
             .and_then(|v| v.parse().ok())
             .unwrap_or(10)
+    };
+    // `MPC_BENCH_PASSES`: passes of the untimed statistics over the recorded calls (3).
+    let passes: usize = if quick {
+        1
+    } else {
+        std::env::var("MPC_BENCH_PASSES")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(3)
+            .max(1)
     };
     let mut group = c.benchmark_group("mpc_step");
     let presets: [(&str, MpcConfig); 7] = [
@@ -180,6 +193,35 @@ fn bench(c: &mut Criterion) {
             line_search += report.line_search_time * 1e3;
             trial_points += report.trial_points;
         }
+        // Repeated passes over the same calls: the planner is deterministic for a given
+        // sequence of observations (reset at each episode start), so every pass repeats the
+        // same solves, checked through their iteration counts (a pass that differs, e.g. cut
+        // by the time budget, is not used). Each call's fastest time over the passes is less
+        // exposed to a noisy host's spikes than one pass's, above all at the p99, which is the
+        // second-slowest of ~120 calls.
+        let in_order_iterations: Vec<usize> = per_call.iter().map(|c| c.2).collect();
+        let mut fastest: Vec<f64> = per_call.iter().map(|c| c.0).collect();
+        let mut used = 1;
+        for _ in 1..passes {
+            let mut pass = Vec::with_capacity(calls.len());
+            let mut same = true;
+            for (k, &(first, o)) in calls.iter().enumerate() {
+                if first {
+                    planner.reset(o);
+                }
+                let t = Instant::now();
+                let _ = planner.plan(o);
+                pass.push(t.elapsed().as_secs_f64() * 1e3);
+                same &= planner.last_report().iterations == in_order_iterations[k];
+            }
+            if same {
+                used += 1;
+                for (f, t) in fastest.iter_mut().zip(pass) {
+                    *f = f.min(t);
+                }
+            }
+        }
+        fastest.sort_by(f64::total_cmp);
         times.sort_by(f64::total_cmp);
         iterations.sort_by(f64::total_cmp);
         solve_times.sort_by(f64::total_cmp);
@@ -191,6 +233,12 @@ fn bench(c: &mut Criterion) {
             times.last().copied().unwrap_or(f64::NAN),
             quantile(&iterations, 0.5),
             quantile(&iterations, 0.99),
+        );
+        eprintln!(
+            "{label}: fastest of {used} passes per call: median {:.3} ms, p99 {:.3} ms, max {:.3} ms",
+            quantile(&fastest, 0.5),
+            quantile(&fastest, 0.99),
+            fastest.last().copied().unwrap_or(f64::NAN),
         );
         let n = calls.len() as f64;
         eprintln!(
