@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release -p sicnav-mpc --example closed_loop -- [planner] [episodes] [record.json]`
 //! (defaults `sicnav-cvg`, 10; env `FIRST=i` starts at episode i; `VERIFY`, `PENALTY`, `CTOL`,
-//! `SLACK_Z`, `SLACK_LIN`, `GOAL_H`, `HUMAN_VMAX`, `TURN_RATE`, `TRO_COST` (the T-RO cost), `HORIZON` (N), `MAX_ITER`, `ACCEPT_VIOL` (the acceptance's largest violation), `BUDGET_MS`, `OLD_SOLVER` (the solver options before 2026-12-22), `SOLVER_TOL`, `WS_PUSH`, `WS_MU`, `STALL_ITER`, `STALL_TOL`, `POLISH_AFTER` (0: no branch polish), `POLISH_ITER`, `POLISH_MIN_N`, `PAIR_DUALS=0|1`, `SHIFT_DUALS=0|1`, `LIFT=0|1`, `COLD_START=orca|single`, `TRACE=i` change the configuration or print episode i; `HARDLOG=k` lists every solve of at least k iterations on standard error, under its episode). With a third argument the observations are written there
+//! `PENALTY_OUTER` (outer runs), `SLACK_Z`, `SLACK_LIN`, `GOAL_H`, `HUMAN_VMAX`, `TURN_RATE`, `TRO_COST` (the T-RO cost), `HORIZON` (N), `MAX_ITER`, `ACCEPT_VIOL` (the acceptance's largest violation), `BUDGET_MS`, `OLD_SOLVER` (the solver options before 2026-12-22), `SOLVER_TOL`, `WS_PUSH`, `WS_MU`, `STALL_ITER`, `STALL_TOL`, `POLISH_AFTER` (0: no branch polish), `POLISH_ITER`, `POLISH_MIN_N`, `PAIR_DUALS=0|1`, `SHIFT_DUALS=0|1`, `LIFT=0|1`, `COLD_START=orca|single`, `TRACE=i` change the configuration or print episode i; `HARDLOG=k` lists every solve of at least k iterations on standard error, under its episode). With a third argument the observations are written there
 //! (one JSON line each: robot, goal, humans, walls) for offline solve-time measurements.
 
 use std::io::Write;
@@ -133,6 +133,7 @@ fn main() {
     }
     set_from_env(&mut config.orca.penalty_init, "PENALTY");
     set_from_env(&mut config.orca.complementarity_tol, "CTOL");
+    set_from_env(&mut config.orca.penalty_max_outer, "PENALTY_OUTER");
     set_from_env(&mut config.slack_quadratic, "SLACK_Z");
     set_from_env(&mut config.slack_linear, "SLACK_LIN");
     set_from_env(&mut config.orca.goal_horizon, "GOAL_H");
