@@ -1,4 +1,5 @@
-//! The planners on adversarial observations (property tests): whatever the crowd looks like
+//! The planners (MPC-CVMM, SICNav-CVG at N = 4 and 8, SICNav-T-RO, SICNav-JMID, SICNav-iMID)
+//! on adversarial observations (property tests): whatever the crowd looks like
 //! (no humans, humans on top of the robot or of each other, a human inside a wall, degenerate
 //! walls, extreme speeds and headings, a goal at the robot, non-finite histories), every call
 //! returns a finite action inside the robot's speed and turn-rate bounds, and never panics.
@@ -182,5 +183,21 @@ proptest! {
         let mut config = fast(MpcConfig::sicnav_cvg());
         config.horizon = 8;
         check(config, &damages, episode)?;
+    }
+
+    #[test]
+    fn sicnav_imid_survives_damaged_observations(
+        damages in proptest::collection::vec(damage(), 1..4),
+        episode in 0u64..3,
+    ) {
+        check(fast(MpcConfig::sicnav_imid()), &damages, episode)?;
+    }
+
+    #[test]
+    fn sicnav_tro_survives_damaged_observations(
+        damages in proptest::collection::vec(damage(), 1..4),
+        episode in 0u64..3,
+    ) {
+        check(fast(MpcConfig::sicnav_tro()), &damages, episode)?;
     }
 }
