@@ -130,7 +130,7 @@ fn bench(c: &mut Criterion) {
         .ok()
         .and_then(|v| v.parse().ok());
     for (name, mut config) in presets {
-        if let (Some(k), true) = (max_iter_n8, config.horizon == 8 && name != "mpc-cvmm") {
+        if let Some(k) = max_iter_n8.filter(|_| config.horizon == 8 && name != "mpc-cvmm") {
             config.max_iterations = k;
         }
         if old_solver {
@@ -172,10 +172,11 @@ fn bench(c: &mut Criterion) {
             }
             let t = Instant::now();
             let _ = planner.plan(o);
-            times.push(t.elapsed().as_secs_f64() * 1e3);
+            let ms = t.elapsed().as_secs_f64() * 1e3;
+            times.push(ms);
             let report = planner.last_report();
             per_call.push((
-                t.elapsed().as_secs_f64() * 1e3,
+                ms,
                 first,
                 report.iterations,
                 report.restoration_iterations,
