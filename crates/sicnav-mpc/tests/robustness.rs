@@ -143,7 +143,8 @@ fn fast(mut c: MpcConfig) -> MpcConfig {
 }
 
 proptest! {
-    // A fixed seed keeps CI deterministic (300 cases per planner passed locally with others).
+    // A fixed seed keeps CI deterministic (200–300 cases per planner with random seeds passed
+    // locally).
     #![proptest_config(ProptestConfig {
         cases: 24,
         rng_seed: RngSeed::Fixed(0x51C_0AB5),
