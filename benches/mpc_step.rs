@@ -24,7 +24,8 @@
 //! the deadline setting measured in docs/mpc.md ("Speed", twentieth session). The untimed
 //! pass is repeated (`MPC_BENCH_PASSES`, 3 by default) and each call's fastest time over the
 //! passes is reported as well: the same solves (checked by their iteration counts), with
-//! fewer of a noisy host's spikes in their quantiles.
+//! fewer of a noisy host's spikes in their quantiles; and so are the warm-started calls
+//! alone (every call but an episode's first, which starts cold from the single-level plan).
 
 use std::time::Instant;
 
@@ -222,6 +223,15 @@ fn bench(c: &mut Criterion) {
                 }
             }
         }
+        // The warm-started calls alone (the population: every call but an episode's
+        // first, which starts cold from the single-level plan).
+        let mut warm: Vec<f64> = per_call
+            .iter()
+            .zip(&fastest)
+            .filter(|(c, _)| !c.1)
+            .map(|(_, &f)| f)
+            .collect();
+        warm.sort_by(f64::total_cmp);
         fastest.sort_by(f64::total_cmp);
         times.sort_by(f64::total_cmp);
         iterations.sort_by(f64::total_cmp);
@@ -240,6 +250,14 @@ fn bench(c: &mut Criterion) {
             quantile(&fastest, 0.5),
             quantile(&fastest, 0.99),
             fastest.last().copied().unwrap_or(f64::NAN),
+        );
+        eprintln!(
+            "{label}: warm-started calls ({} of {}), fastest of {used} passes: median {:.3} ms, p99 {:.3} ms, max {:.3} ms",
+            warm.len(),
+            calls.len(),
+            quantile(&warm, 0.5),
+            quantile(&warm, 0.99),
+            warm.last().copied().unwrap_or(f64::NAN),
         );
         let n = calls.len() as f64;
         eprintln!(
