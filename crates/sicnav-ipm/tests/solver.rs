@@ -803,16 +803,19 @@ fn perturbation_memory_carries_over_to_the_next_solve() {
     );
 }
 
+/// `x₀ + x₁ ≥ 1` and `x₀ + x₁ ≤ 0`: locally infeasible, so every solve enters the restoration
+/// phase.
+fn infeasible_toy() -> Toy {
+    Toy::new(&[0.0, 0.0])
+        .row(&[(0, 1.0), (1, 1.0)], 1.0, f64::INFINITY)
+        .row(&[(0, 1.0), (1, 1.0)], f64::NEG_INFINITY, 0.0)
+}
+
 #[test]
 fn restoration_respects_the_iteration_limit_and_the_log_flag() {
-    let infeasible = || {
-        Toy::new(&[0.0, 0.0])
-            .row(&[(0, 1.0), (1, 1.0)], 1.0, f64::INFINITY)
-            .row(&[(0, 1.0), (1, 1.0)], f64::NEG_INFINITY, 0.0)
-    };
     // The restoration phase's iterations count against max_iter.
     let s = solve(
-        infeasible(),
+        infeasible_toy(),
         Settings {
             max_iter: 6,
             ..Settings::default()
@@ -822,7 +825,7 @@ fn restoration_respects_the_iteration_limit_and_the_log_flag() {
     assert!(!s.status().is_solved());
     // Without restoration no log record claims to be in it.
     let mut solver = Solver::new(
-        infeasible(),
+        infeasible_toy(),
         Settings {
             restoration: false,
             ..Settings::default()
@@ -837,10 +840,7 @@ fn restoration_respects_the_iteration_limit_and_the_log_flag() {
 
 #[test]
 fn restoration_iterations_appear_in_the_log_and_the_statistics() {
-    let p = Toy::new(&[0.0, 0.0])
-        .row(&[(0, 1.0), (1, 1.0)], 1.0, f64::INFINITY)
-        .row(&[(0, 1.0), (1, 1.0)], f64::NEG_INFINITY, 0.0);
-    let mut solver = Solver::new(p, Settings::default()).unwrap();
+    let mut solver = Solver::new(infeasible_toy(), Settings::default()).unwrap();
     solver.set_record_iterations(true);
     let s = solver.solve().unwrap();
     assert_eq!(s.status(), Status::LocallyInfeasible);
@@ -859,21 +859,16 @@ fn restoration_iterations_appear_in_the_log_and_the_statistics() {
 /// restoration phase, sparse and dense.
 #[test]
 fn a_kept_restoration_backend_gives_the_same_solve() {
-    let infeasible = || {
-        Toy::new(&[0.0, 0.0])
-            .row(&[(0, 1.0), (1, 1.0)], 1.0, f64::INFINITY)
-            .row(&[(0, 1.0), (1, 1.0)], f64::NEG_INFINITY, 0.0)
-    };
     for linear_solver in [LinearSolver::Sparse, LinearSolver::Dense] {
         let settings = Settings {
             linear_solver,
             ..Settings::default()
         };
-        let mut kept = Solver::new(infeasible(), settings.clone()).unwrap();
+        let mut kept = Solver::new(infeasible_toy(), settings.clone()).unwrap();
         kept.set_record_iterations(true);
         let first = kept.solve().unwrap();
         let second = kept.solve().unwrap();
-        let mut new = Solver::new(infeasible(), settings).unwrap();
+        let mut new = Solver::new(infeasible_toy(), settings).unwrap();
         new.set_record_iterations(true);
         let fresh = new.solve().unwrap();
         assert!(fresh.info.restoration_iterations > 0, "{:?}", fresh.info);

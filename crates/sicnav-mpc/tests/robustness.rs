@@ -142,63 +142,40 @@ fn fast(mut c: MpcConfig) -> MpcConfig {
     c
 }
 
-proptest! {
-    // A fixed seed keeps CI deterministic (200–300 cases per planner with random seeds passed
-    // locally).
-    #![proptest_config(ProptestConfig {
-        cases: 24,
-        rng_seed: RngSeed::Fixed(0x51C_0AB5),
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    })]
+/// One property test per planner: 24 damaged observations of the first steps of episodes
+/// 0–2, each planned for two steps.
+macro_rules! survives {
+    ($($name:ident: $config:expr;)*) => {
+        proptest! {
+            // A fixed seed keeps CI deterministic (200–300 cases per planner with random seeds
+            // passed locally).
+            #![proptest_config(ProptestConfig {
+                cases: 24,
+                rng_seed: RngSeed::Fixed(0x51C_0AB5),
+                failure_persistence: None,
+                ..ProptestConfig::default()
+            })]
+            $(
+                #[test]
+                fn $name(
+                    damages in proptest::collection::vec(damage(), 1..4),
+                    episode in 0u64..3,
+                ) {
+                    check(fast($config), &damages, episode)?;
+                }
+            )*
+        }
+    };
+}
 
-    #[test]
-    fn mpc_cvmm_survives_damaged_observations(
-        damages in proptest::collection::vec(damage(), 1..4),
-        episode in 0u64..3,
-    ) {
-        check(fast(MpcConfig::reference()), &damages, episode)?;
-    }
-
-    #[test]
-    fn sicnav_cvg_survives_damaged_observations(
-        damages in proptest::collection::vec(damage(), 1..4),
-        episode in 0u64..3,
-    ) {
-        check(fast(MpcConfig::sicnav_cvg()), &damages, episode)?;
-    }
-
-    #[test]
-    fn sicnav_jmid_survives_damaged_observations(
-        damages in proptest::collection::vec(damage(), 1..4),
-        episode in 0u64..3,
-    ) {
-        check(fast(MpcConfig::sicnav_jmid()), &damages, episode)?;
-    }
-
-    #[test]
-    fn sicnav_cvg_at_n8_survives_damaged_observations(
-        damages in proptest::collection::vec(damage(), 1..4),
-        episode in 0u64..3,
-    ) {
-        let mut config = fast(MpcConfig::sicnav_cvg());
-        config.horizon = 8;
-        check(config, &damages, episode)?;
-    }
-
-    #[test]
-    fn sicnav_imid_survives_damaged_observations(
-        damages in proptest::collection::vec(damage(), 1..4),
-        episode in 0u64..3,
-    ) {
-        check(fast(MpcConfig::sicnav_imid()), &damages, episode)?;
-    }
-
-    #[test]
-    fn sicnav_tro_survives_damaged_observations(
-        damages in proptest::collection::vec(damage(), 1..4),
-        episode in 0u64..3,
-    ) {
-        check(fast(MpcConfig::sicnav_tro()), &damages, episode)?;
-    }
+survives! {
+    mpc_cvmm_survives_damaged_observations: MpcConfig::reference();
+    sicnav_cvg_survives_damaged_observations: MpcConfig::sicnav_cvg();
+    sicnav_cvg_at_n8_survives_damaged_observations: MpcConfig {
+        horizon: 8,
+        ..MpcConfig::sicnav_cvg()
+    };
+    sicnav_tro_survives_damaged_observations: MpcConfig::sicnav_tro();
+    sicnav_jmid_survives_damaged_observations: MpcConfig::sicnav_jmid();
+    sicnav_imid_survives_damaged_observations: MpcConfig::sicnav_imid();
 }
