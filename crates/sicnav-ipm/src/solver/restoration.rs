@@ -26,9 +26,10 @@ const RHO: f64 = 1000.0;
 
 /// The restoration phase's KKT backend, kept by a [`Solver`](super::Solver) from one
 /// restoration phase to the next: its symbolic analysis (the AMD ordering and the elimination
-/// tree of a KKT system of dimension `n + 3m`, about 2–2.6 ms for the N = 8 SICNav problems'
-/// 2,432) depends only on the structure, which every restoration phase of the same problem
-/// shares. A phase whose structure or linear-solver settings differ builds a new one.
+/// tree of a KKT system of dimension `n + 3m`; 5.2–6.9 ms for SICNav-JMID N = 8's 2,432 on a
+/// host running about 2.5× slow) depends only on the structure, which every restoration phase
+/// of the same problem shares. A phase whose structure or linear-solver settings differ builds
+/// a new one.
 #[derive(Default)]
 pub(crate) struct RestorationKkt {
     entry: Option<RestorationEntry>,
