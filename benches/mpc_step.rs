@@ -69,6 +69,56 @@ fn record(planner: &mut MpcPlanner, episodes: u64) -> Vec<Vec<Observation>> {
     rec.episodes
 }
 
+/// One planning call of the untimed pass.
+struct Call {
+    /// Wall-clock time of the call (ms).
+    ms: f64,
+    /// The first call of its episode (a cold start).
+    first: bool,
+    iterations: usize,
+    restoration_iterations: usize,
+    outer: usize,
+    factorizations: usize,
+    /// The solver's own time (ms).
+    solve_ms: f64,
+}
+
+impl Call {
+    fn describe(&self) -> String {
+        format!(
+            "{:.2} ms ({}solver {:.2}, {} iterations, {} factorisations, {} outer, {} restoration)",
+            self.ms,
+            if self.first {
+                "first of its episode, "
+            } else {
+                ""
+            },
+            self.solve_ms,
+            self.iterations,
+            self.factorizations,
+            self.outer,
+            self.restoration_iterations
+        )
+    }
+}
+
+/// Plans `o` (resetting the planner first at an episode start) and returns the call's time (ms).
+fn timed_plan(planner: &mut MpcPlanner, first: bool, o: &Observation) -> f64 {
+    if first {
+        planner.reset(o);
+    }
+    let t = Instant::now();
+    let _ = planner.plan(o);
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+/// The values in increasing order.
+fn sorted(values: impl IntoIterator<Item = f64>) -> Vec<f64> {
+    let mut v: Vec<f64> = values.into_iter().collect();
+    v.sort_by(f64::total_cmp);
+    v
+}
+
 fn quantile(sorted: &[f64], q: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
@@ -156,42 +206,26 @@ fn bench(c: &mut Criterion) {
         if calls.is_empty() {
             continue;
         }
-        // Untimed statistics pass.
-        let mut times = Vec::with_capacity(calls.len());
-        let mut iterations = Vec::with_capacity(calls.len());
-        // Per call: the solver's own time, and its evaluations, Hessians, factorisations
-        // and KKT solves (`StepReport::solver_times`), in ms; factorisations and iterations.
-        let mut solve_times = Vec::with_capacity(calls.len());
-        let (mut parts, mut factorizations, mut total_iterations) = ([0.0f64; 4], 0usize, 0usize);
-        let (mut line_search, mut trial_points) = (0.0f64, 0usize);
-        // (time ms, first of its episode, iterations, restoration iterations, outer runs,
-        // factorisations, solver ms) of every call, for the slowest calls' line.
-        let mut per_call = Vec::with_capacity(calls.len());
+        // Untimed statistics pass: one `Call` per recorded observation, in order, and the
+        // solver's own time split (`StepReport::solver_times`: evaluations, Hessians,
+        // factorisations, KKT solves; ms) summed over the calls.
+        let mut per_call: Vec<Call> = Vec::with_capacity(calls.len());
+        let (mut parts, mut line_search, mut trial_points) = ([0.0f64; 4], 0.0f64, 0usize);
         for &(first, o) in &calls {
-            if first {
-                planner.reset(o);
-            }
-            let t = Instant::now();
-            let _ = planner.plan(o);
-            let ms = t.elapsed().as_secs_f64() * 1e3;
-            times.push(ms);
+            let ms = timed_plan(&mut planner, first, o);
             let report = planner.last_report();
-            per_call.push((
+            per_call.push(Call {
                 ms,
                 first,
-                report.iterations,
-                report.restoration_iterations,
-                report.outer,
-                report.factorizations,
-                report.solve_time * 1e3,
-            ));
-            iterations.push(report.iterations as f64);
-            solve_times.push(report.solve_time * 1e3);
+                iterations: report.iterations,
+                restoration_iterations: report.restoration_iterations,
+                outer: report.outer,
+                factorizations: report.factorizations,
+                solve_ms: report.solve_time * 1e3,
+            });
             for (p, s) in parts.iter_mut().zip(report.solver_times) {
                 *p += s * 1e3;
             }
-            factorizations += report.factorizations;
-            total_iterations += report.iterations;
             line_search += report.line_search_time * 1e3;
             trial_points += report.trial_points;
         }
@@ -201,20 +235,14 @@ fn bench(c: &mut Criterion) {
         // by the time budget, is not used). Each call's fastest time over the passes is less
         // exposed to a noisy host's spikes than one pass's, above all at the p99, which is the
         // second-slowest of ~120 calls.
-        let in_order_iterations: Vec<usize> = per_call.iter().map(|c| c.2).collect();
-        let mut fastest: Vec<f64> = per_call.iter().map(|c| c.0).collect();
+        let mut fastest: Vec<f64> = per_call.iter().map(|c| c.ms).collect();
         let mut used = 1;
         for _ in 1..passes {
             let mut pass = Vec::with_capacity(calls.len());
             let mut same = true;
-            for (k, &(first, o)) in calls.iter().enumerate() {
-                if first {
-                    planner.reset(o);
-                }
-                let t = Instant::now();
-                let _ = planner.plan(o);
-                pass.push(t.elapsed().as_secs_f64() * 1e3);
-                same &= planner.last_report().iterations == in_order_iterations[k];
+            for (c, &(first, o)) in per_call.iter().zip(&calls) {
+                pass.push(timed_plan(&mut planner, first, o));
+                same &= planner.last_report().iterations == c.iterations;
             }
             if same {
                 used += 1;
@@ -225,17 +253,19 @@ fn bench(c: &mut Criterion) {
         }
         // The warm-started calls alone (the population: every call but an episode's
         // first, which starts cold from the single-level plan).
-        let mut warm: Vec<f64> = per_call
-            .iter()
-            .zip(&fastest)
-            .filter(|(c, _)| !c.1)
-            .map(|(_, &f)| f)
-            .collect();
-        warm.sort_by(f64::total_cmp);
-        fastest.sort_by(f64::total_cmp);
-        times.sort_by(f64::total_cmp);
-        iterations.sort_by(f64::total_cmp);
-        solve_times.sort_by(f64::total_cmp);
+        let warm = sorted(
+            per_call
+                .iter()
+                .zip(&fastest)
+                .filter(|(c, _)| !c.first)
+                .map(|(_, &f)| f),
+        );
+        let fastest = sorted(fastest);
+        let times = sorted(per_call.iter().map(|c| c.ms));
+        let iterations = sorted(per_call.iter().map(|c| c.iterations as f64));
+        let solve_times = sorted(per_call.iter().map(|c| c.solve_ms));
+        let factorizations: usize = per_call.iter().map(|c| c.factorizations).sum();
+        let total_iterations: usize = per_call.iter().map(|c| c.iterations).sum();
         eprintln!(
             "{label}: {} calls, median {:.3} ms, p99 {:.3} ms, max {:.3} ms; iterations median {} p99 {}",
             times.len(),
@@ -272,17 +302,8 @@ fn bench(c: &mut Criterion) {
             factorizations as f64 / total_iterations.max(1) as f64,
             trial_points as f64 / total_iterations.max(1) as f64,
         );
-        per_call.sort_by(|a, b| b.0.total_cmp(&a.0));
-        let slowest: Vec<String> = per_call
-            .iter()
-            .take(4)
-            .map(|&(ms, first, it, rest, outer, fact, solve)| {
-                format!(
-                    "{ms:.2} ms ({}solver {solve:.2}, {it} iterations, {fact} factorisations, {outer} outer, {rest} restoration)",
-                    if first { "first of its episode, " } else { "" }
-                )
-            })
-            .collect();
+        per_call.sort_by(|a, b| b.ms.total_cmp(&a.ms));
+        let slowest: Vec<String> = per_call.iter().take(4).map(Call::describe).collect();
         eprintln!("{label}: slowest calls: {}", slowest.join("; "));
         let mut k = 0usize;
         group.bench_function(label, |b| {
