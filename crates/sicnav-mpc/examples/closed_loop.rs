@@ -38,14 +38,18 @@ impl Planner for Recorder {
         let r = self.inner.last_report();
         if self.hard_log.is_some_and(|k| r.iterations >= k) {
             eprintln!(
-                "  t {:.2}: {} iterations, {} outer, {} sides fixed, {:?}, {:?}, lower level off by {:?} m/s",
+                "  t {:.2}: {} iterations, {} outer, {} sides fixed, {:?}, {:?}, {}",
                 o.time,
                 r.iterations,
                 r.outer,
                 r.polish_fixed,
                 r.status,
                 r.decision,
-                r.verification.map(|v| v.max_velocity_error)
+                r.verification
+                    .map_or("not verified (VERIFY)".to_string(), |v| format!(
+                        "lower level off by {:.1e} m/s",
+                        v.max_velocity_error
+                    ))
             );
         }
         if r.time > self.inner.config().time_budget.as_secs_f64() * 1.1 {
